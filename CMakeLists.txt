@@ -1,0 +1,76 @@
+cmake_minimum_required(VERSION 3.25)
+project(bodyshape VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BODYSHAPE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BODYSHAPE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BODYSHAPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+if(BODYSHAPE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- Dependencies: Debian packages only (scripts/install-deps.sh installs them). ---
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(CURL REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(embree 3 REQUIRED)
+find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES LBFGSpp REQUIRED)
+cmake_path(GET LBFGSPP_INCLUDE_DIR PARENT_PATH LBFGSPP_ROOT)
+
+set(BODYSHAPE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# --- The library: one target; the folders under src/ are the pipeline's modules. ---
+file(GLOB_RECURSE BODYSHAPE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(bodyshape STATIC ${BODYSHAPE_SOURCES})
+target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
+target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
+  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree)
+target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
+target_compile_definitions(bodyshape PUBLIC
+  BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BODYSHAPE_VERSION="${PROJECT_VERSION}")
+
+# --- The command-line tool: thin, parses flags and calls the library. ---
+file(GLOB BODYSHAPE_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/bodyshape/*.cpp)
+add_executable(bodyshape_cli ${BODYSHAPE_APP_SOURCES})
+set_target_properties(bodyshape_cli PROPERTIES OUTPUT_NAME bodyshape)
+target_link_libraries(bodyshape_cli PRIVATE bodyshape CLI11::CLI11)
+target_compile_options(bodyshape_cli PRIVATE ${BODYSHAPE_WARNINGS})
+
+if(BODYSHAPE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB_RECURSE BODYSHAPE_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cpp)
+  add_executable(bodyshape_tests ${BODYSHAPE_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/tests/test_util.cpp)
+  target_include_directories(bodyshape_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(bodyshape_tests PRIVATE bodyshape GTest::gtest GTest::gtest_main)
+  target_compile_definitions(bodyshape_tests PRIVATE
+    BODYSHAPE_CLI_PATH="$<TARGET_FILE:bodyshape_cli>")
+  add_dependencies(bodyshape_tests bodyshape_cli)
+  gtest_discover_tests(bodyshape_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+endif()
+
+if(BODYSHAPE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB BODYSHAPE_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*_bench.cpp)
+  if(BODYSHAPE_BENCH_SOURCES)
+    add_executable(bodyshape_bench ${BODYSHAPE_BENCH_SOURCES})
+    target_link_libraries(bodyshape_bench PRIVATE bodyshape benchmark::benchmark benchmark::benchmark_main)
+  endif()
+endif()

@@ -1,0 +1,31 @@
+#include "bodyshape/skeleton/skinning.h"
+
+#include "bodyshape/core/error.h"
+
+namespace bodyshape {
+
+Vertices skin_vertices(const Vertices& rest, const SkinWeights& weights,
+                       const BoneTransforms& bones) {
+  if (weights.rows() != rest.rows()) {
+    throw InvalidInput("skin_vertices: " + std::to_string(weights.rows()) + " weight rows for " +
+                       std::to_string(rest.rows()) + " vertices");
+  }
+  if (weights.cols() != static_cast<Eigen::Index>(bones.size())) {
+    throw InvalidInput("skin_vertices: " + std::to_string(weights.cols()) + " weight columns for " +
+                       std::to_string(bones.size()) + " bones");
+  }
+  Vertices out(rest.rows(), 3);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index j = 0; j < rest.rows(); ++j) {
+    // Blend the matrices, then apply once: v' = (Σ_k w_jk B_k) v (paper §5.2).
+    Eigen::Matrix<double, 3, 4> blend = Eigen::Matrix<double, 3, 4>::Zero();
+    for (SkinWeights::InnerIterator it(weights, j); it; ++it) {
+      blend += it.value() * bones[static_cast<size_t>(it.col())].matrix().topRows<3>();
+    }
+    const Eigen::Vector3d v = rest.row(j).transpose();
+    out.row(j) = (blend.leftCols<3>() * v + blend.col(3)).transpose();
+  }
+  return out;
+}
+
+}  // namespace bodyshape
