@@ -1,11 +1,11 @@
 #include "test_util.h"
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
 #include <stdexcept>
-#include <sys/wait.h>
 
 namespace bodyshape::testing {
 

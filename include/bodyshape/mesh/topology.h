@@ -44,7 +44,8 @@ BoundingBox bounding_box(const Vertices& V);
 
 /// Connected components over faces: per vertex a component id 0..k-1 (isolated vertices get
 /// their own id); components numbered by their smallest vertex index.
-Eigen::VectorXi connected_components(const Faces& F, Eigen::Index num_vertices, int* count = nullptr);
+Eigen::VectorXi connected_components(const Faces& F, Eigen::Index num_vertices,
+                                     int* count = nullptr);
 
 /// Boundary loops: each an ordered cycle of vertex indices along edges used by one face only.
 std::vector<std::vector<int>> boundary_loops(const Faces& F);
