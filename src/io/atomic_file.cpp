@@ -21,8 +21,11 @@ void write_file_atomic(const fs::path& path, const std::function<void(std::ostre
     throw IOError(path.string(), "cannot create folder " + parent.string() + ": " + ec.message());
   // A unique temporary in the same folder, so the rename is atomic (same file system).
   std::random_device rd;
-  const fs::path tmp = parent / ("." + path.filename().string() + ".tmp" +
-                                 std::to_string(getpid()) + "-" + std::to_string(rd()));
+  // (Built piecewise: GCC 12 warns falsely (-Wrestrict) on "." + std::string.)
+  std::string tmp_name = ".";
+  tmp_name += path.filename().string();
+  tmp_name += ".tmp" + std::to_string(getpid()) + "-" + std::to_string(rd());
+  const fs::path tmp = parent / tmp_name;
   try {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw IOError(path.string(), "cannot open for writing");
