@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Chooses the 14 landmark vertices of DESIGN §4 on the MakeHuman hm08 body from the anatomy.
+
+Run once (python3 scripts/choose_landmarks.py [ASSETS_DIR]); its output is kept, versioned, in
+data/landmarks/hm08.json. Each rule below finds the surface vertex that matches the anatomical
+definition of the landmark relative to the default skeleton's joints (means of vertex lists,
+rigs/default.mhskel). Units: MakeHuman decimetres; Y up, the body faces +Z, its left is +X.
+Standard library only, so it runs without numpy.
+"""
+import json
+import math
+import sys
+from pathlib import Path
+
+assets = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared" / "makehuman")
+NBODY = 13380
+
+V = []
+body_faces = []
+group = None
+for line in open(assets / "base" / "base.obj"):
+    if line.startswith("v "):
+        V.append(tuple(float(x) for x in line.split()[1:4]))
+    elif line.startswith("g "):
+        group = line.split()[1]
+    elif line.startswith("f ") and group == "body":
+        body_faces.append([int(t.split("/")[0]) - 1 for t in line.split()[1:]])
+on_body = sorted({v for f in body_faces for v in f})
+assert max(on_body) < NBODY
+
+skel = json.load(open(assets / "rigs" / "default.mhskel"))
+def joint(name):
+    idx = skel["joints"][name]
+    return tuple(sum(V[i][k] for i in idx) / len(idx) for k in range(3))
+def head(bone): return joint(skel["bones"][bone]["head"])
+def tail(bone): return joint(skel["bones"][bone]["tail"])
+
+def dist(a, b): return math.dist(a, b)
+def near(p, r): return [i for i in on_body if dist(V[i], p) < r]
+
+def argmax(cands, key): return max(cands, key=key)
+def argmin(cands, key): return min(cands, key=key)
+
+L = {}
+# head_top: the vertex of the head with the highest y (vertex of the skull, near the midline).
+L["head_top"] = argmax(on_body, key=lambda i: V[i][1])
+# sternum (suprasternale, jugular notch): the front midline vertex closest to the base of the
+# neck, i.e. to the head of neck01 moved forward; the notch is the deepest front point there.
+n = head("neck01")
+mid = [i for i in on_body if abs(V[i][0]) < 0.05 and V[i][2] > n[2] and abs(V[i][1] - n[1]) < 0.8]
+L["sternum"] = argmin(mid, key=lambda i: (V[i][1] - (n[1] - 0.15)) ** 2 + 0.25 * (V[i][2] - n[2]) ** 2)
+# navel: the most posterior (deepest) front-midline vertex in the belly between spine04 and spine02.
+lo, hi = head("spine04")[1], head("spine02")[1]
+belly = [i for i in on_body if abs(V[i][0]) < 0.03 and V[i][2] > 0.2 and lo < V[i][1] < hi]
+# The navel is a pit: among front-midline vertices, the one furthest behind the line between its
+# neighbours above and below; approximated by the minimum of z minus a linear fit of z over y.
+ys = [V[i][1] for i in belly]; zs = [V[i][2] for i in belly]
+my, mz = sum(ys) / len(ys), sum(zs) / len(zs)
+slope = sum((y - my) * (z - mz) for y, z in zip(ys, zs)) / sum((y - my) ** 2 for y in ys)
+L["navel"] = argmin(belly, key=lambda i: V[i][2] - (mz + slope * (V[i][1] - my)))
+# crotch: the lowest midline vertex of the torso between the thighs.
+h = head("spine05")
+crotch = [i for i in on_body if abs(V[i][0]) < 0.05 and V[i][1] < h[1] and abs(V[i][2] - h[2]) < 1.5]
+L["crotch"] = argmin(crotch, key=lambda i: V[i][1])
+
+for side, sgn in (("l", 1), ("r", -1)):
+    S = side.upper()
+    # acromion: the top of the shoulder, above the shoulder joint (head of upperarm01): the
+    # highest vertex within 1.2 dm horizontally of the joint, lateral of the joint's medial side.
+    j = head(f"upperarm01.{S}")
+    cand = [i for i in on_body if math.hypot(V[i][0] - j[0], V[i][2] - j[2]) < 0.6 and sgn * V[i][0] > sgn * j[0] - 0.3]
+    L[f"acromion_{side}"] = argmax(cand, key=lambda i: V[i][1])
+    # elbow (olecranon): the most posterior vertex (−z) within 0.7 dm of the elbow joint.
+    e = head(f"lowerarm01.{S}")
+    L[f"elbow_{side}"] = argmin(near(e, 0.7), key=lambda i: V[i][2])
+    # wrist (ulnar styloid): the forearm points forward in the MakeHuman rest pose, so take the
+    # ring of vertices around the wrist joint (within 1 cm along the forearm axis) and the one
+    # furthest in the direction of -z made perpendicular to the axis (the dorsal-ulnar side).
+    w, e2 = head(f"wrist.{S}"), head(f"lowerarm01.{S}")
+    ax = [w[k] - e2[k] for k in range(3)]; na = math.sqrt(sum(c * c for c in ax)); ax = [c / na for c in ax]
+    back = [(-1.0 if k == 2 else 0.0) + ax[2] * ax[k] for k in range(3)]  # -z minus its axial part
+    def along(i): return sum((V[i][k] - w[k]) * ax[k] for k in range(3))
+    ring = [i for i in near(w, 0.6) if abs(along(i)) < 0.1]
+    L[f"wrist_{side}"] = argmax(ring, key=lambda i: sum((V[i][k] - w[k]) * back[k] for k in range(3)))
+    # knee (front of the patella): the most anterior vertex within 0.9 dm of the knee joint.
+    k = head(f"lowerleg01.{S}")
+    L[f"knee_{side}"] = argmax(near(k, 0.9), key=lambda i: V[i][2])
+    # ankle (lateral malleolus): the most lateral vertex within 0.6 dm of the ankle joint.
+    a = head(f"foot.{S}")
+    L[f"ankle_{side}"] = argmax(near(a, 0.6), key=lambda i: sgn * V[i][0])
+
+order = ["head_top", "sternum", "navel", "crotch", "acromion_l", "acromion_r", "elbow_l", "elbow_r",
+         "wrist_l", "wrist_r", "knee_l", "knee_r", "ankle_l", "ankle_r"]
+for name in order:
+    i = L[name]
+    print(f"{name:12s} {i:6d}  ({V[i][0]:+.3f} {V[i][1]:+.3f} {V[i][2]:+.3f}) dm", file=sys.stderr)
+print(json.dumps({"landmarks": {k: L[k] for k in order}}, indent=2))
