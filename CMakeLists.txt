@@ -37,7 +37,12 @@ set(BODYSHAPE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-
 
 # --- The library: one target; the folders under src/ are the pipeline's modules. ---
 file(GLOB_RECURSE BODYSHAPE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(bodyshape STATIC ${BODYSHAPE_SOURCES})
+# Versioned data files compiled into the library (so the binary needs no data folder).
+file(READ ${PROJECT_SOURCE_DIR}/data/landmarks/hm08.json BODYSHAPE_HM08_LANDMARKS_JSON)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/landmarks/hm08.json)
+configure_file(${PROJECT_SOURCE_DIR}/src/landmarks/embedded_data.cpp.in
+  ${PROJECT_BINARY_DIR}/generated/embedded_data.cpp @ONLY)
+add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generated/embedded_data.cpp)
 target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX

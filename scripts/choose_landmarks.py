@@ -89,9 +89,65 @@ for side, sgn in (("l", 1), ("r", -1)):
     a = head(f"foot.{S}")
     L[f"ankle_{side}"] = argmax(near(a, 0.6), key=lambda i: sgn * V[i][0])
 
+# --- Measurement levels (DESIGN §10): fixed template vertices whose height defines the plane.
+# Torso = vertices whose dominant weight belongs to a MakeHuman bone that collapses to lower_back
+# or upper_back (DESIGN §3 mapping: root, spine05..01, breast.*).
+weights = json.load(open(assets / "rigs" / "default_weights.mhw"))["weights"]
+TORSO_BONES = {"root", "spine05", "spine04", "spine03", "spine02", "spine01", "breast.L", "breast.R"}
+best = {}
+for bone, pairs in weights.items():
+    for vi, w in pairs:
+        if vi < NBODY and w > best.get(vi, (0, ""))[0]:
+            best[vi] = (w, bone)
+torso = [i for i in on_body if best.get(i, (0, ""))[1] in TORSO_BONES]
+
+def hull_perimeter(pts):
+    pts = sorted(set(pts))
+    if len(pts) < 3: return 0.0
+    def cross(o, a, b): return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lo, hi = [], []
+    for p in pts:
+        while len(lo) >= 2 and cross(lo[-2], lo[-1], p) <= 0: lo.pop()
+        lo.append(p)
+    for p in reversed(pts):
+        while len(hi) >= 2 and cross(hi[-2], hi[-1], p) <= 0: hi.pop()
+        hi.append(p)
+    h = lo[:-1] + hi[:-1]
+    return sum(math.dist(h[k], h[(k + 1) % len(h)]) for k in range(len(h)))
+
+tset = set(torso)
+tfaces = [f for f in body_faces if all(v in tset for v in f)]
+def section(y):
+    pts = []
+    for f in tfaces:
+        for a, b in zip(f, f[1:] + f[:1]):
+            ya, yb = V[a][1], V[b][1]
+            if (ya - y) * (yb - y) < 0:
+                t = (y - ya) / (yb - ya)
+                pts.append((V[a][0] + t * (V[b][0] - V[a][0]), V[a][2] + t * (V[b][2] - V[a][2])))
+    return hull_perimeter(pts)
+
+def level_vertex(y):  # the front-midline torso vertex closest to height y
+    return argmin([i for i in torso if abs(V[i][0]) < 0.05 and V[i][2] > 0], key=lambda i: abs(V[i][1] - y))
+
+navel_y, crotch_y = V[L["navel"]][1], V[L["crotch"]][1]
+# chest: the bust line, the height of the nipple (tail of MakeHuman's breast.L bone, one vertex).
+nipple = skel["joints"][skel["bones"]["breast.L"]["tail"]][0]
+levels = {"chest": nipple}
+# waist: the narrowest torso level between the navel and the bust line.
+ys = [navel_y + k * (V[nipple][1] - navel_y) / 40 for k in range(1, 40)]
+levels["waist"] = level_vertex(min(ys, key=section))
+# hip: the widest torso level of the buttocks, between the crotch and the navel.
+ys = [crotch_y + k * (navel_y - crotch_y) / 40 for k in range(2, 39)]
+levels["hip"] = level_vertex(max(ys, key=section))
+for k, i in levels.items():
+    print(f"level {k:6s} {i:6d}  y={V[i][1]:+.3f} dm  perimeter {section(V[i][1]):.3f} dm", file=sys.stderr)
+
 order = ["head_top", "sternum", "navel", "crotch", "acromion_l", "acromion_r", "elbow_l", "elbow_r",
          "wrist_l", "wrist_r", "knee_l", "knee_r", "ankle_l", "ankle_r"]
 for name in order:
     i = L[name]
     print(f"{name:12s} {i:6d}  ({V[i][0]:+.3f} {V[i][1]:+.3f} {V[i][2]:+.3f}) dm", file=sys.stderr)
-print(json.dumps({"landmarks": {k: L[k] for k in order}}, indent=2))
+print(json.dumps({"format": "bodyshape-template-landmarks", "version": 1, "topology": "makehuman-hm08-body",
+                  "num_vertices": NBODY, "landmarks": {k: L[k] for k in order},
+                  "measurement_levels": levels}, indent=2))
