@@ -30,6 +30,7 @@ find_package(nanoflann REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES LBFGSpp REQUIRED)
 cmake_path(GET LBFGSPP_INCLUDE_DIR PARENT_PATH LBFGSPP_ROOT)
 
@@ -46,7 +47,7 @@ add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generate
 target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree PkgConfig::STB)
+  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree PkgConfig::STB PkgConfig::LIBZIP)
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 target_compile_definitions(bodyshape PUBLIC
   BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
