@@ -5,7 +5,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnanoflann-dev liblbfgspp-dev libembree-dev libopenvdb-dev libtbb-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev python3-numpy
+  libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libceres-dev python3-numpy
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

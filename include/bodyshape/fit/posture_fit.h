@@ -1,0 +1,69 @@
+// Posture fitting (paper §5.2): the 17-bone parameters b_k of the rigged template T are fitted
+// to a frame F_i, first to the landmarks (E_lnd, eq. 1), then to all scan vertices by nearest
+// neighbours (E_nn, eq. 2), each time starting from the previous frame's parameters.
+#pragma once
+
+#include <vector>
+
+#include "bodyshape/core/status.h"
+#include "bodyshape/fit/scan_index.h"
+#include "bodyshape/landmarks/landmarks.h"
+#include "bodyshape/skeleton/rigged_template.h"
+
+namespace bodyshape {
+
+struct PostureFitOptions {
+  SolverKind solver = SolverKind::kLevenbergMarquardt;
+  int max_iterations = 100;          ///< per least-squares solve
+  double function_tolerance = 1e-9;  ///< relative decrease of the energy that counts as converged
+  /// E_nn: nearest neighbours are re-found this many times at most (ICP outer iterations).
+  int icp_iterations = 20;
+  /// E_nn: stop when the mean template-to-scan distance changes by less than this fraction.
+  double icp_tolerance = 1e-3;
+  /// E_nn: ... or by less than this many metres (an exact fit drives the mean to 0, where a
+  /// relative test never triggers).
+  double icp_absolute_tolerance = 1e-4;
+  /// E_nn: pairs whose normals differ by more than this angle (radians) are dropped (DESIGN §6:
+  /// 90°).
+  double max_normal_angle = 1.5707963267948966;
+  /// E_nn: Gauss–Newton/LM iterations per ICP step (the correspondences change anyway).
+  int inner_iterations = 5;
+};
+
+struct PostureFitResult {
+  Posture posture;
+  SolverStatus status = SolverStatus::kConverged;
+  int iterations = 0;         ///< solver iterations (summed over ICP steps)
+  int icp_iterations = 0;     ///< E_nn only
+  double initial_energy = 0;  ///< m²
+  double final_energy = 0;    ///< m²
+  double mean_distance = 0;   ///< E_nn: mean distance of the kept pairs at the end, metres
+  int pairs = 0;              ///< E_nn: pairs kept by the normal test at the end
+  double seconds = 0;
+  std::string summary() const;
+};
+
+/// Closed-form initialisation of frame 1 (DESIGN §6): the similarity (rotation, uniform scale,
+/// translation; Umeyama 1991) taking the template's landmarks to the given ones, as a root
+/// transform with every bone rotation zero.
+Posture initial_posture_from_landmarks(const RiggedTemplate& t, const LandmarkPositions& target);
+
+/// E_lnd (paper eq. 1): Σ_j ‖Σ_k w_jk B_k l_j^(T) − l_j^(F)‖² over the 14 landmarks.
+PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const LandmarkPositions& target,
+                                          const Posture& init,
+                                          const PostureFitOptions& options = {});
+
+/// Σ_j c_j ‖Σ_k w_jk B_k v_j − u_j‖² for given template vertices j, targets u_j and weights c_j
+/// (all 1 when `weights` is empty). E_lnd and each ICP step of E_nn are this problem; it also
+/// un-poses a body of known correspondence (measurements).
+PostureFitResult fit_posture_to_points(const RiggedTemplate& t, const std::vector<int>& vertices,
+                                       const Vertices& targets, const Posture& init,
+                                       const PostureFitOptions& options = {},
+                                       const std::vector<double>& weights = {});
+
+/// E_nn (paper eq. 2), ICP style: every template vertex to its nearest scan vertex, pairs with
+/// incompatible normals dropped, nearest neighbours re-found each outer iteration.
+PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& scan,
+                                     const Posture& init, const PostureFitOptions& options = {});
+
+}  // namespace bodyshape

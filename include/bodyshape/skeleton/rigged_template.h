@@ -1,0 +1,28 @@
+// The rigged template T of the paper (§5.2): the mean standard-posture body, its 17-bone
+// skeleton, skinning weights and the 14 landmark vertices.
+#pragma once
+
+#include <array>
+
+#include "bodyshape/landmarks/landmarks.h"
+#include "bodyshape/mesh/mesh.h"
+#include "bodyshape/skeleton/skeleton.h"
+#include "bodyshape/skeleton/skinning.h"
+
+namespace bodyshape {
+
+struct RiggedTemplate {
+  Vertices V;           ///< #V × 3 rest (standard posture) vertices, metres
+  Faces F;              ///< #F × 3
+  Skeleton skeleton;    ///< rest joint positions
+  SkinWeights weights;  ///< #V × 17, rows sum to 1
+  std::array<int, kNumLandmarks> landmark_vertex{};  ///< template landmark vertices l_j^(T)
+
+  /// InvalidInput naming the inconsistency (sizes, ranges, weights) if the parts disagree.
+  void validate() const;
+};
+
+/// The template posed by `posture` (linear blend skinning, paper §5.2).
+Vertices pose_template(const RiggedTemplate& t, const Posture& posture);
+
+}  // namespace bodyshape
