@@ -2,6 +2,8 @@
 
 #include "bodyshape/io/mesh_io.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <string>
 
@@ -44,5 +46,34 @@ void check_mesh_for_writing(const Mesh& mesh, const std::string& function,
 }
 
 }  // namespace io_detail
+
+namespace {
+
+/// The lower-case extension of `path` (".obj", ".ply"), or IOError when it is neither.
+std::string mesh_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".obj" && ext != ".ply") {
+    throw IOError(path.string(), "unknown mesh file extension " + io_detail::quote(ext) +
+                                     " (expected .obj or .ply)");
+  }
+  return ext;
+}
+
+}  // namespace
+
+Mesh read_mesh(const std::filesystem::path& path, const MeshReadOptions& options) {
+  if (mesh_extension(path) == ".obj") return std::move(read_obj(path, options).mesh);
+  return read_ply(path, options);
+}
+
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh) {
+  if (mesh_extension(path) == ".obj") {
+    write_obj(path, mesh);
+  } else {
+    write_ply(path, mesh, PlyFormat::kBinaryLittleEndian);
+  }
+}
 
 }  // namespace bodyshape
