@@ -1,10 +1,10 @@
 #include "bodyshape/io/atomic_file.h"
 
-#include <unistd.h>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
+#include <unistd.h>
 
 #include "bodyshape/core/error.h"
 
@@ -17,12 +17,11 @@ void write_file_atomic(const fs::path& path, const std::function<void(std::ostre
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;
   fs::create_directories(parent, ec);
-  if (ec)
-    throw IOError(path.string(), "cannot create folder " + parent.string() + ": " + ec.message());
+  if (ec) throw IOError(path.string(), "cannot create folder " + parent.string() + ": " + ec.message());
   // A unique temporary in the same folder, so the rename is atomic (same file system).
   std::random_device rd;
-  const fs::path tmp = parent / ("." + path.filename().string() + ".tmp" +
-                                 std::to_string(getpid()) + "-" + std::to_string(rd()));
+  const fs::path tmp = parent / ("." + path.filename().string() + ".tmp" + std::to_string(getpid()) +
+                                 "-" + std::to_string(rd()));
   try {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw IOError(path.string(), "cannot open for writing");
@@ -40,8 +39,7 @@ void write_file_atomic(const fs::path& path, const std::function<void(std::ostre
 }
 
 void write_text_atomic(const fs::path& path, std::string_view text) {
-  write_file_atomic(
-      path, [&](std::ostream& out) { out.write(text.data(), std::streamsize(text.size())); });
+  write_file_atomic(path, [&](std::ostream& out) { out.write(text.data(), std::streamsize(text.size())); });
 }
 
 std::string read_text_file(const fs::path& path) {

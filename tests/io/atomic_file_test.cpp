@@ -20,19 +20,17 @@ TEST(AtomicFile, WritesAndReadsBack) {
 TEST(AtomicFile, FailingWriterLeavesNoFileAndKeepsOldContents) {
   testing::TempDir dir;
   const auto p = dir / "out.txt";
-  EXPECT_THROW(write_file_atomic(p,
-                                 [](std::ostream& o) {
-                                   o << "partial";
-                                   throw std::runtime_error("boom");
-                                 }),
+  EXPECT_THROW(write_file_atomic(p, [](std::ostream& o) {
+                 o << "partial";
+                 throw std::runtime_error("boom");
+               }),
                std::runtime_error);
   EXPECT_FALSE(std::filesystem::exists(p));
   write_text_atomic(p, "old");
-  EXPECT_THROW(write_file_atomic(p,
-                                 [](std::ostream& o) {
-                                   o << "new partial";
-                                   throw std::runtime_error("boom");
-                                 }),
+  EXPECT_THROW(write_file_atomic(p, [](std::ostream& o) {
+                 o << "new partial";
+                 throw std::runtime_error("boom");
+               }),
                std::runtime_error);
   EXPECT_EQ(read_text_file(p), "old");
   // No temporaries left behind.
@@ -46,8 +44,7 @@ TEST(AtomicFile, MissingFileNamesThePath) {
     read_text_file("/nonexistent/dir/file.txt");
     FAIL();
   } catch (const IOError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/file.txt: no such file"),
-              std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/file.txt: no such file"), std::string::npos);
   }
 }
 
