@@ -517,7 +517,7 @@ Mesh read_body(Source& src, const Header& h, const std::string& file,
   }
 
   int index_list = -1;
-  if (face != nullptr) {
+  if (face != nullptr && face->count > 0) {
     index_list = find_property(*face, "vertex_indices");
     if (index_list < 0) index_list = find_property(*face, "vertex_index");
     if (index_list < 0 || !face->properties[index_list].is_list) {

@@ -163,6 +163,13 @@ TEST(Ply, ScaleOptionAndPointClouds) {
                     {.scale = 0.1});
   EXPECT_EQ(m.V(0, 2), 30.0 * 0.1);
   EXPECT_EQ(m.F.rows(), 0);
+  // An empty face element needs no index list.
+  const Mesh m2 =
+      read_ply_text(dir,
+                    "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 0\nend_header\n1 2 3\n");
+  EXPECT_EQ(m2.V.rows(), 1);
+  EXPECT_EQ(m2.F.rows(), 0);
 }
 
 TEST(Ply, MalformedFilesGetSpecificErrors) {
