@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Installs the Debian packages bodyshape builds and runs with. Idempotent; needs root (or sudo).
+# One package per find_package()/find_path() of CMakeLists.txt (OpenMP and the sanitizer
+# runtimes come with build-essential's GCC), plus ca-certificates for the HTTPS asset download.
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnanoflann-dev liblbfgspp-dev libembree-dev libopenvdb-dev libtbb-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcurl4-openssl-dev libssl-dev zlib1g-dev
+  libcurl4-openssl-dev libssl-dev zlib1g-dev ca-certificates
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
