@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages bodyshape builds and runs with. Idempotent; needs root (or sudo).
-# One package per find_package()/find_path() of CMakeLists.txt (OpenMP and the sanitizer
-# runtimes come with build-essential's GCC), plus ca-certificates for the HTTPS asset download.
+# One package per find_package() / pkg_check_modules() / find_path() of CMakeLists.txt (OpenMP
+# and the sanitizer runtimes come with build-essential's GCC), plus ca-certificates for the
+# HTTPS asset download and python3-numpy for the helper scripts.
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
