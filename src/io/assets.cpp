@@ -486,7 +486,7 @@ DownloadReport download(const std::vector<const ManifestEntry*>& todo,
   std::mutex mutex;  // guards report and progress
   AssetsProgress progress{AssetsProgress::Stage::Download, 0, todo.size(), 0, 0, {}};
 
-  auto worker = [&] {
+  auto work = [&] {
     CurlHandle curl;
     if (!curl.h) {
       std::lock_guard<std::mutex> lock(mutex);
@@ -543,6 +543,16 @@ DownloadReport download(const std::vector<const ManifestEntry*>& todo,
           // An exception must not escape a worker thread; progress is only a report.
         }
       }
+    }
+  };
+  // An exception must not escape a thread (std::terminate): it stops the download instead.
+  auto worker = [&] {
+    try {
+      work();
+    } catch (const std::exception& ex) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (report.fatal.empty()) report.fatal = ex.what();
+      stop = true;
     }
   };
   const int threads = std::clamp(o.download_threads, 1, int(std::max<size_t>(1, todo.size())));

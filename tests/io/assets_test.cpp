@@ -403,8 +403,12 @@ TEST(Assets, OfflineGivesAClearError) {
     EXPECT_TRUE(contains(msg, "MakeHuman assets missing")) << msg;
     EXPECT_TRUE(contains(msg, "cache " + m.cache().string() + ": no such folder")) << msg;
     EXPECT_TRUE(contains(msg, "Download into " + m.cache().string() + " failed")) << msg;
-    const char* proxy = std::getenv("http_proxy");
-    if (!proxy || !*proxy) {
+    bool proxy = false;  // a proxy would answer instead of the closed port
+    for (const char* var : {"http_proxy", "all_proxy", "ALL_PROXY"}) {
+      const char* v = std::getenv(var);
+      proxy = proxy || (v && *v);
+    }
+    if (!proxy) {
       EXPECT_TRUE(contains(msg, "Couldn't connect to server")) << msg;
       EXPECT_TRUE(contains(msg, "not attempted")) << msg;  // it stops at the first failure
     }

@@ -44,7 +44,7 @@ struct AssetsProgress {
 
 struct AssetsOptions {
   /// Asset folder given explicitly (--assets). Empty: search ($BODYSHAPE_ASSETS, source tree,
-  /// cache). When set and not verifying, locate_assets throws; nothing else is tried.
+  /// cache). If it does not verify, locate_assets throws; nothing else is tried.
   std::filesystem::path dir;
   /// Download the missing files into cache_dir when no folder verifies.
   bool download = true;
