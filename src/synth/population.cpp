@@ -81,6 +81,9 @@ void validate(const PopulationOptions& o) {
   check(o.breast_sd >= 0.0, "breast_sd must be >= 0");
   check(o.macro_half_range >= 0.0 && o.macro_half_range <= 0.5,
         "macro_half_range must be in [0, 0.5]");
+  check(o.height_sd >= 0.0, "height_sd must be >= 0");
+  check(o.height_half_range >= 0.0 && o.height_half_range <= 0.5,
+        "height_half_range must be in [0, 0.5]");
   check(o.dirichlet_alpha > 0.0, "dirichlet_alpha must be > 0");
   check(o.modifier_sd >= 0.0, "modifier_sd must be >= 0");
   check(o.modifier_limit >= 0.0 && o.modifier_limit <= 1.0, "modifier_limit must be in [0, 1]");
@@ -103,7 +106,8 @@ ShapeParameters sample_adult(std::mt19937_64& rng, const PopulationOptions& o,
   const double hi = 0.5 + o.macro_half_range;
   m.muscle = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
   m.weight = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
-  m.height = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
+  m.height = truncated_normal(rng, 0.5, o.height_sd, 0.5 - o.height_half_range,
+                              0.5 + o.height_half_range);
   m.proportions = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
   m.breast_size = truncated_normal(rng, 0.5, o.breast_sd, lo, hi);
   m.breast_firmness = truncated_normal(rng, 0.5, o.breast_sd, lo, hi);

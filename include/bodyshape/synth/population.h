@@ -22,10 +22,16 @@ struct PopulationOptions {
   /// Age uniform in [min_age_years, max_age_years], mapped by age_from_years (MakeHuman).
   double min_age_years = 20.0;
   double max_age_years = 65.0;
-  /// Muscle, weight, height, proportions ~ N(0.5, macro_sd) truncated to
+  /// Muscle, weight, proportions ~ N(0.5, macro_sd) truncated to
   /// [0.5 − macro_half_range, 0.5 + macro_half_range].
   double macro_sd = 0.15;
   double macro_half_range = 0.4;
+  /// Height ~ N(0.5, height_sd) truncated to [0.5 − height_half_range, 0.5 + height_half_range].
+  /// Narrower than the others because MakeHuman's height targets are extreme: at h = 0 / 1 a
+  /// young woman is 1.22 m / 2.31 m tall, 1 cm of body height is ≈ 0.014 of h below 0.5 and
+  /// ≈ 0.007 above; sd 0.07 and ±0.2 give adult heights of about 1.45–2.0 m.
+  double height_sd = 0.07;
+  double height_half_range = 0.2;
   /// Breast size and firmness (act on female subjects only) ~ N(0.5, breast_sd) truncated to
   /// [0.5 − macro_half_range, 0.5 + macro_half_range].
   double breast_sd = 0.15;
