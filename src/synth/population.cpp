@@ -106,8 +106,8 @@ ShapeParameters sample_adult(std::mt19937_64& rng, const PopulationOptions& o,
   const double hi = 0.5 + o.macro_half_range;
   m.muscle = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
   m.weight = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
-  m.height = truncated_normal(rng, 0.5, o.height_sd, 0.5 - o.height_half_range,
-                              0.5 + o.height_half_range);
+  m.height =
+      truncated_normal(rng, 0.5, o.height_sd, 0.5 - o.height_half_range, 0.5 + o.height_half_range);
   m.proportions = truncated_normal(rng, 0.5, o.macro_sd, lo, hi);
   m.breast_size = truncated_normal(rng, 0.5, o.breast_sd, lo, hi);
   m.breast_firmness = truncated_normal(rng, 0.5, o.breast_sd, lo, hi);

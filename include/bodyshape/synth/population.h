@@ -28,10 +28,11 @@ struct PopulationOptions {
   double macro_half_range = 0.4;
   /// Height ~ N(0.5, height_sd) truncated to [0.5 − height_half_range, 0.5 + height_half_range].
   /// Narrower than the others because MakeHuman's height targets are extreme: at h = 0 / 1 a
-  /// young woman is 1.22 m / 2.31 m tall, 1 cm of body height is ≈ 0.014 of h below 0.5 and
-  /// ≈ 0.007 above; sd 0.07 and ±0.2 give adult heights of about 1.45–2.0 m.
-  double height_sd = 0.07;
-  double height_half_range = 0.2;
+  /// young woman is 1.22 m / 2.31 m tall (≈ 0.73 cm per 0.01 of h below 0.5, ≈ 1.45 cm above).
+  /// With sd 0.05 the sampled adults (all variables and modifiers) measure 1.47–1.90 m, sd
+  /// ≈ 7 cm per gender, means 1.63 m (women) and 1.74 m (men), as real adult populations.
+  double height_sd = 0.05;
+  double height_half_range = 0.18;
   /// Breast size and firmness (act on female subjects only) ~ N(0.5, breast_sd) truncated to
   /// [0.5 − macro_half_range, 0.5 + macro_half_range].
   double breast_sd = 0.15;
