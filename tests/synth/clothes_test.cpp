@@ -44,9 +44,12 @@ struct TinyProxy {
 TEST(ProxyReader, TinyFileAndHandComputedFit) {
   // Vertex 0 copies body vertex 4; vertex 1 is the centroid of 0,1,2 plus an offset; vertex 2
   // has barycentric weights only.
-  TinyProxy t("4\n0 1 2 0.25 0.25 0.5 1 2 3\n 1  2  3 0.5 0.5 0\n", "material x.mhmat\n");
+  TinyProxy t("4\n0 1 2 0.25 0.25 0.5 1 2 3\n 1  2  3 0.5 0.5 0\n",
+              "delete_verts\n4 0 - 2\nmaterial x.mhmat\nz_depth 7\n");
   const ProxyFit fit = read_proxy(t.file, 5);
   EXPECT_EQ(fit.name, "tiny one");
+  EXPECT_EQ(fit.delete_verts, (std::vector<int>{0, 1, 2, 4}));
+  EXPECT_EQ(fit.z_depth, 7);
   EXPECT_EQ(fit.mesh.num_vertices(), 3);
   EXPECT_EQ(fit.mesh.num_faces(), 1);
   EXPECT_TRUE(fit.has_scale);
@@ -115,6 +118,20 @@ TEST(ProxyReader, AllAssetsLoadAndAreConsistentWithTheBaseMesh) {
     const Eigen::Vector3d s = proxy_scale(fit, base);
     EXPECT_LT((s - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff(), 0.1) << s.transpose();
   }
+}
+
+TEST(ProxyReader, DeleteVertsRangesOfARealFile) {
+  // male_casualsuit01.mhclo: "delete_verts / 1355 - 1388 1393 - 1394 1402 1404 - 1453 ... 18002 -
+  // 19149".
+  const ProxyFit fit =
+      read_proxy(makehuman_dir() / "clothes/male_casualsuit01/male_casualsuit01.mhclo");
+  const auto& d = fit.delete_verts;
+  EXPECT_TRUE(std::is_sorted(d.begin(), d.end()));
+  const auto has = [&](int v) { return std::binary_search(d.begin(), d.end(), v); };
+  for (int v : {1355, 1370, 1388, 1393, 1394, 1402, 1404, 1453, 18002, 19149})
+    EXPECT_TRUE(has(v)) << v;
+  for (int v : {1354, 1389, 1392, 1395, 1403, 19150}) EXPECT_FALSE(has(v)) << v;
+  EXPECT_EQ(fit.z_depth, 50);
 }
 
 TEST(ProxyReader, FitReproducesTheModellingBody) {

@@ -270,6 +270,12 @@ TEST(MakeHumanModelTest, BaseMeshAndBody) {
   EXPECT_EQ(F.rows(), 2 * 13378);
   EXPECT_GE(F.minCoeff(), 0);
   EXPECT_LT(F.maxCoeff(), 13380);
+  // The body is one closed surface (DESIGN §8: closed quad mesh).
+  EXPECT_TRUE(boundary_loops(F).empty());
+  int components = 0;
+  connected_components(F, 13380, &components);
+  std::cout << "[ measured ] body: " << F.rows() << " triangles, " << components
+            << " connected components, " << boundary_loops(F).size() << " boundary loops\n";
   // Base body is ~1.7 m tall (decimetres scaled to metres), Y up, facing +Z.
   const auto box = bounding_box(base.V.topRows(13380));
   std::cout << "[ measured ] base body bbox extent (m): " << box.extent().transpose() << "\n";
