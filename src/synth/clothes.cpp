@@ -261,7 +261,7 @@ SkinWeights interpolate_weights(const ProxyFit& fit, const SkinWeights& body_wei
                        std::to_string(fit.ref.maxCoeff()) + " but the weights have " +
                        std::to_string(body_weights.rows()) + " rows (pass all 19158)");
   }
-  // MakeHuman (proxy.getVertexWeights) drops products w·weight at or below 1e-4.
+  // Blended weights at or below this are dropped (MakeHuman's cut-off, proxy.getVertexWeights).
   constexpr double kDropBelow = 1e-4;
   const Eigen::Index bones = body_weights.cols();
   std::vector<Eigen::Triplet<double>> triplets;

@@ -63,11 +63,12 @@ Mesh fit_proxy_mesh(const ProxyFit& fit, const Vertices& p);
 
 /// #G by #bones skinning weights of the garment, interpolated from its reference vertices
 /// (DESIGN §8 "pose them with skinning weights interpolated from their three reference body
-/// vertices"): row i = Σ_k w_ik · body_weights.row(ref_ik); entries ≤ 1e-4 (including the
-/// negative ones extrapolating barycentric weights produce) are dropped, as MakeHuman does,
-/// and the row is renormalised to sum 1. A row left empty takes the row of the reference vertex
-/// with the largest weight. `body_weights` needs a row for every referenced base vertex
-/// (pass weights of all 19158 vertices); InvalidInput otherwise.
+/// vertices"): row i = Σ_k w_ik · body_weights.row(ref_ik); blended entries ≤ 1e-4 (including
+/// the negative ones that extrapolating barycentric weights produce) are dropped and the row is
+/// renormalised to sum 1. (MakeHuman's proxy.getVertexWeights drops each product w·weight
+/// ≤ 1e-4 before summing; summing first keeps small contributions that add up.) A row left empty
+/// takes the row of the reference vertex with the largest weight. `body_weights` needs a row for
+/// every referenced base vertex (pass weights of all 19158 vertices); InvalidInput otherwise.
 SkinWeights interpolate_weights(const ProxyFit& fit, const SkinWeights& body_weights);
 
 }  // namespace bodyshape
