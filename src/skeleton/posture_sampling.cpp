@@ -1,0 +1,272 @@
+#include "bodyshape/skeleton/posture_sampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "bodyshape/core/error.h"
+
+namespace bodyshape {
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+bool is_right(int b) {
+  return b == bone::kClavicleR || b == bone::kUpperarmR || b == bone::kForearmR ||
+         b == bone::kHipR || b == bone::kThighR || b == bone::kShinR || b == bone::kFootR;
+}
+
+bool sideways_bone(int b) {
+  return b == bone::kClavicleL || b == bone::kClavicleR || b == bone::kHipL || b == bone::kHipR;
+}
+
+double wrap(double a) {
+  while (a > std::numbers::pi) a -= 2 * std::numbers::pi;
+  while (a <= -std::numbers::pi) a += 2 * std::numbers::pi;
+  return a;
+}
+
+}  // namespace
+
+std::array<JointLimit, kNumBones> default_joint_limits() {
+  std::array<JointLimit, kNumBones> L{};
+  auto set = [&](std::initializer_list<int> bones, JointLimit l) {
+    for (int b : bones) L[static_cast<size_t>(b)] = l;
+  };
+  set({bone::kLowerBack}, {{0, 0}, {0, 0}, {0, 0}});
+  set({bone::kUpperBack}, {{-10, 25}, {-15, 15}, {-10, 10}});
+  set({bone::kHead}, {{-20, 30}, {-40, 40}, {-20, 20}});
+  set({bone::kClavicleL, bone::kClavicleR}, {{-10, 30}, {-5, 5}, {-15, 15}});
+  set({bone::kUpperarmL, bone::kUpperarmR}, {{-100, 40}, {-45, 45}, {-80, 40}});
+  set({bone::kForearmL, bone::kForearmR}, {{-145, 0}, {-45, 45}, {-5, 5}});
+  set({bone::kHipL, bone::kHipR}, {{-5, 5}, {-5, 5}, {-5, 5}});
+  set({bone::kThighL, bone::kThighR}, {{-110, 20}, {-30, 30}, {-25, 45}});
+  set({bone::kShinL, bone::kShinR}, {{0, 140}, {-10, 10}, {-2, 2}});
+  set({bone::kFootL, bone::kFootR}, {{-20, 50}, {-20, 20}, {-15, 15}});
+  return L;
+}
+
+std::array<Eigen::Matrix3d, kNumBones> joint_frames(const Skeleton& skeleton) {
+  std::array<Eigen::Matrix3d, kNumBones> F;
+  const Eigen::Matrix3d M = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  for (int b = 0; b < kNumBones; ++b) {
+    Eigen::Vector3d d =
+        (skeleton.joints.row(kBoneTo[b]) - skeleton.joints.row(kBoneFrom[b])).transpose();
+    if (d.norm() == 0)
+      throw InvalidInput("joint_frames: bone " + std::string(kBoneNames[b]) + " has zero length");
+    d.normalize();
+    const bool right = is_right(b);
+    if (right) d = M * d;  // construct on the mirrored (left) bone
+    const Eigen::Vector3d ref =
+        sideways_bone(b) ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+    Eigen::Vector3d e1 = ref - ref.dot(d) * d;
+    if (e1.norm() < 1e-6) e1 = d.unitOrthogonal();
+    e1.normalize();
+    const Eigen::Vector3d e3 = e1.cross(d);
+    F[b].col(0) = e1;
+    F[b].col(1) = d;
+    F[b].col(2) = e3;
+    if (right) F[b] = M * F[b];  // mirror image: improper, mirrors the rotations it builds
+  }
+  return F;
+}
+
+Eigen::Matrix3d joint_rotation(const Eigen::Matrix3d& frame, const Eigen::Vector3d& a) {
+  const Eigen::Matrix3d local = (Eigen::AngleAxisd(a(0) * kDeg, Eigen::Vector3d::UnitX()) *
+                                 Eigen::AngleAxisd(a(2) * kDeg, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(a(1) * kDeg, Eigen::Vector3d::UnitY()))
+                                    .toRotationMatrix();
+  return frame * local * frame.transpose();
+}
+
+Eigen::Vector3d joint_angles(const Eigen::Matrix3d& frame, const Eigen::Matrix3d& R) {
+  const Eigen::Matrix3d local = frame.transpose() * R * frame;
+  // Eigen gives R = Rx(e0)·Rz(e1)·Ry(e2) with e0 ∈ [0, π]; the other Tait–Bryan solution is
+  // (e0 + π, π − e1, e2 + π). Take the one with |e1| ≤ π/2.
+  Eigen::Vector3d e = local.eulerAngles(0, 2, 1);
+  if (std::abs(wrap(e(1))) > std::numbers::pi / 2) {
+    e = Eigen::Vector3d(e(0) + std::numbers::pi, std::numbers::pi - e(1), e(2) + std::numbers::pi);
+  }
+  for (int i = 0; i < 3; ++i) e(i) = wrap(e(i));
+  return Eigen::Vector3d(e(0), e(2), e(1)) / kDeg;  // (flex, twist, abduct)
+}
+
+Posture sample_posture(const Skeleton& skeleton, std::mt19937_64& rng,
+                       const PostureSamplingOptions& options) {
+  if (!(options.range_fraction >= 0) || !std::isfinite(options.range_fraction)) {
+    throw InvalidInput("sample_posture: range_fraction must be finite and >= 0");
+  }
+  const auto F = joint_frames(skeleton);
+  // Draw from doubles with a fixed recipe (not std::uniform_real_distribution, whose output
+  // is implementation-defined) so a seed gives the same postures on every platform.
+  auto uniform = [&](double lo, double hi) {
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    return lo + (hi - lo) * u;
+  };
+  const double f = options.range_fraction;
+  Posture p;
+  const double yaw = uniform(-options.root_yaw_deg, options.root_yaw_deg) * kDeg;
+  p.root_rotation = Eigen::Vector3d(0, yaw, 0);
+  for (int b = 1; b < kNumBones; ++b) {
+    const JointLimit& l = options.limits[static_cast<size_t>(b)];
+    const Eigen::Vector3d a(uniform(f * l.flex[0], f * l.flex[1]),
+                            uniform(f * l.twist[0], f * l.twist[1]),
+                            uniform(f * l.abduct[0], f * l.abduct[1]));
+    p.rotation[b] = matrix_to_axis_angle(joint_rotation(F[b], a));
+  }
+  return p;
+}
+
+bool within_limits(const Skeleton& skeleton, const Posture& posture,
+                   const std::array<JointLimit, kNumBones>& limits, double tol) {
+  const auto F = joint_frames(skeleton);
+  for (int b = 1; b < kNumBones; ++b) {
+    const Eigen::Vector3d a = joint_angles(F[b], axis_angle_to_matrix(posture.rotation[b]));
+    const JointLimit& l = limits[static_cast<size_t>(b)];
+    const std::array<double, 2>* r[3] = {&l.flex, &l.twist, &l.abduct};
+    for (int i = 0; i < 3; ++i) {
+      if (a(i) < (*r[i])[0] - tol || a(i) > (*r[i])[1] + tol) return false;
+    }
+  }
+  return true;
+}
+
+double winding_number(const Vertices& V, const Faces& F, const Eigen::Vector3d& p) {
+  // Van Oosterom & Strackee: tan(Ω/2) = a·(b×c) / (|a||b||c| + (a·b)|c| + (b·c)|a| + (c·a)|b|).
+  double sum = 0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::Vector3d a = V.row(F(f, 0)).transpose() - p;
+    const Eigen::Vector3d b = V.row(F(f, 1)).transpose() - p;
+    const Eigen::Vector3d c = V.row(F(f, 2)).transpose() - p;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    sum += 2.0 * std::atan2(num, den);
+  }
+  return sum / (4.0 * std::numbers::pi);
+}
+
+namespace {
+
+bool torso_bone(int b) {
+  return b == bone::kLowerBack || b == bone::kUpperBack || b == bone::kHead || b == bone::kHipL ||
+         b == bone::kHipR;
+}
+bool limb_bone(int b) {
+  return b == bone::kUpperarmL || b == bone::kForearmL || b == bone::kUpperarmR ||
+         b == bone::kForearmR || b == bone::kThighL || b == bone::kShinL || b == bone::kFootL ||
+         b == bone::kThighR || b == bone::kShinR || b == bone::kFootR;
+}
+
+// Winding numbers of the points `idx` of P w.r.t. the triangles T over P; points outside the
+// bounding box of T (enlarged by 1 mm) are outside and get 0 without evaluation.
+std::vector<double> winding_numbers(const Vertices& P, const Faces& T,
+                                    const std::vector<int>& idx) {
+  Eigen::RowVector3d lo = Eigen::RowVector3d::Constant(1e300), hi = -lo;
+  for (Eigen::Index f = 0; f < T.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      lo = lo.cwiseMin(P.row(T(f, k)));
+      hi = hi.cwiseMax(P.row(T(f, k)));
+    }
+  }
+  lo.array() -= 1e-3;
+  hi.array() += 1e-3;
+  std::vector<double> w(idx.size(), 0.0);
+  const auto n = static_cast<long>(idx.size());
+#pragma omp parallel for schedule(dynamic, 16)
+  for (long i = 0; i < n; ++i) {
+    const Eigen::RowVector3d q = P.row(idx[static_cast<size_t>(i)]);
+    if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
+    w[static_cast<size_t>(i)] = winding_number(P, T, q.transpose());
+  }
+  return w;
+}
+
+}  // namespace
+
+TorsoPenetrationCheck::TorsoPenetrationCheck(const Vertices& rest, const Faces& faces,
+                                             const SkinWeights& weights,
+                                             const PenetrationOptions& options)
+    : options_(options) {
+  if (weights.rows() != rest.rows() || weights.cols() != kNumBones) {
+    throw InvalidInput("TorsoPenetrationCheck: need #V × 17 weights for the rest vertices");
+  }
+  if (options.max_samples <= 0)
+    throw InvalidInput("TorsoPenetrationCheck: max_samples must be > 0");
+  const Eigen::Index n = rest.rows();
+  std::vector<int> dominant(static_cast<size_t>(n), -1);
+  std::vector<double> torso_weight(static_cast<size_t>(n), 0.0);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    double best = -1;
+    for (SkinWeights::InnerIterator it(weights, r); it; ++it) {
+      const int b = static_cast<int>(it.col());
+      if (it.value() > best) {
+        best = it.value();
+        dominant[static_cast<size_t>(r)] = b;
+      }
+      if (torso_bone(b)) torso_weight[static_cast<size_t>(r)] += it.value();
+    }
+  }
+  std::vector<int> keep;
+  std::vector<char> used(static_cast<size_t>(n), 0);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    bool torso = true;
+    for (int k = 0; k < 3; ++k) {
+      const int v = faces(f, k);
+      if (v < 0 || v >= n) throw InvalidInput("TorsoPenetrationCheck: face index out of range");
+      used[static_cast<size_t>(v)] = 1;
+      torso = torso && torso_bone(dominant[static_cast<size_t>(v)]);
+    }
+    if (torso) keep.push_back(static_cast<int>(f));
+  }
+  torso_.resize(static_cast<Eigen::Index>(keep.size()), 3);
+  for (size_t i = 0; i < keep.size(); ++i)
+    torso_.row(static_cast<Eigen::Index>(i)) = faces.row(keep[i]);
+
+  std::vector<int> candidates;
+  for (Eigen::Index v = 0; v < n; ++v) {
+    if (used[static_cast<size_t>(v)] && limb_bone(dominant[static_cast<size_t>(v)]) &&
+        torso_weight[static_cast<size_t>(v)] < 0.05) {
+      candidates.push_back(static_cast<int>(v));
+    }
+  }
+  // Stride to twice the budget, keep those clearly outside the rest torso, stride to budget.
+  auto stride = [](const std::vector<int>& in, size_t budget) {
+    if (in.size() <= budget) return in;
+    std::vector<int> out;
+    for (size_t i = 0; i < budget; ++i) out.push_back(in[i * in.size() / budget]);
+    return out;
+  };
+  candidates = stride(candidates, 2 * static_cast<size_t>(options.max_samples));
+  const std::vector<double> w = winding_numbers(rest, torso_, candidates);
+  std::vector<int> outside;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    if (w[i] < 0.1) outside.push_back(candidates[i]);
+  }
+  samples_ = stride(outside, static_cast<size_t>(options.max_samples));
+}
+
+int TorsoPenetrationCheck::count_inside(const Vertices& posed) const {
+  const std::vector<double> w = winding_numbers(posed, torso_, samples_);
+  return static_cast<int>(
+      std::count_if(w.begin(), w.end(), [&](double x) { return x > options_.threshold; }));
+}
+
+PostureSampleResult sample_posture_without_penetration(
+    const Skeleton& skeleton, const TorsoPenetrationCheck& check,
+    const std::function<Vertices(const Posture&)>& pose, std::mt19937_64& rng,
+    const PostureSamplingOptions& options, int max_attempts) {
+  PostureSampleResult r;
+  for (r.attempts = 1; r.attempts <= max_attempts; ++r.attempts) {
+    r.posture = sample_posture(skeleton, rng, options);
+    if (!check.penetrates(pose(r.posture))) {
+      r.accepted = true;
+      return r;
+    }
+  }
+  r.attempts = max_attempts;
+  return r;
+}
+
+}  // namespace bodyshape
