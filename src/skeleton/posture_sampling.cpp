@@ -41,7 +41,7 @@ std::array<JointLimit, kNumBones> default_joint_limits() {
   set({bone::kUpperarmL, bone::kUpperarmR}, {{-100, 40}, {-45, 45}, {-80, 40}});
   set({bone::kForearmL, bone::kForearmR}, {{-145, 0}, {-45, 45}, {-5, 5}});
   set({bone::kHipL, bone::kHipR}, {{-5, 5}, {-5, 5}, {-5, 5}});
-  set({bone::kThighL, bone::kThighR}, {{-110, 20}, {-30, 30}, {-25, 45}});
+  set({bone::kThighL, bone::kThighR}, {{-110, 20}, {-30, 30}, {-45, 25}});
   set({bone::kShinL, bone::kShinR}, {{0, 140}, {-10, 10}, {-2, 2}});
   set({bone::kFootL, bone::kFootR}, {{-20, 50}, {-20, 20}, {-15, 15}});
   return L;

@@ -14,10 +14,12 @@
 // (skeleton.h) is
 //   R_k = F_k · R_1(flex) · R_3(abduct) · R_2(twist) · F_kᵀ      (R_i = rotation about e_i).
 // Signs, checked on the MakeHuman A pose (arms down at ~45°, feet forward): for a bone pointing
-// down (legs) positive flexion swings it backwards; for the spine and head positive flexion
+// down (legs) positive flexion swings it backwards and positive abduction swings it inwards
+// (adduction); for the spine and head positive flexion
 // bends forward; for the arms positive flexion swings backwards, positive abduction lowers
-// the arm toward the body; for the foot positive flexion is plantar flexion (toes down); for
-// the clavicle positive flexion raises the shoulder.
+// the arm toward the body, negative elbow flexion folds the forearm towards the upper arm; for the
+// foot positive flexion is plantar flexion (toes down); for the clavicle positive flexion raises
+// the shoulder.
 #pragma once
 
 #include <Eigen/Core>
@@ -46,7 +48,7 @@ struct JointLimit {
 ///   upperarm:   flex −100..40 (forward..backward), twist ±45, abduct −80..40 (up..down)
 ///   forearm:    elbow flexion −145..0, twist (pronation/supination) ±45, abduct ±5
 ///   hip:        ±5 on each axis (the pelvis bone; the hip joint is the thigh's)
-///   thigh:      flex −110..20 (forward..backward), twist ±30, abduct −25..45 (in..out)
+///   thigh:      flex −110..20 (forward..backward), twist ±30, abduct −45..25 (out..in)
 ///   shin:       knee flexion 0..140, twist ±10, abduct ±2
 ///   foot:       flex −20..50 (dorsal..plantar), twist (inversion/eversion) ±20, abduct ±15
 std::array<JointLimit, kNumBones> default_joint_limits();
