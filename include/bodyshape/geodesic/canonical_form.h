@@ -1,0 +1,49 @@
+// Canonical form (Elad & Kimmel 2003, "On bending invariant signatures for surfaces"): an
+// embedding of the mesh in R³ whose Euclidean distances approximate its geodesic distances, so
+// that isometric deformations (postures) map to nearly the same shape up to a rigid motion.
+// Used for the edge potentials of the landmark Markov network (paper §4.1, DESIGN §4).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "bodyshape/geodesic/fast_marching.h"
+
+namespace bodyshape {
+
+struct CanonicalFormOptions {
+  /// Landmarks of landmark MDS: farthest-point samples, each one full fast march
+  /// (DESIGN §4: "a few hundred"). >= 4, capped at #V.
+  int num_landmarks = 300;
+  /// Seed of the first farthest-point sample.
+  std::uint64_t seed = 0;
+};
+
+struct CanonicalFormResult {
+  /// #V x 3 embedding (m), centred on the landmarks' centroid, axes along the principal
+  /// directions (largest variance first). Each axis's sign is fixed so that the landmark with
+  /// the largest |coordinate| on it is positive, which makes the result deterministic; a
+  /// mirrored embedding remains possible and is for the caller's Procrustes to resolve.
+  Vertices V;
+  /// The landmark vertices (farthest-point order).
+  std::vector<int> landmarks;
+  /// The three largest eigenvalues (m²) of the landmarks' double-centred squared-distance
+  /// matrix B = -1/2 H Δ² H, descending.
+  Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();
+  /// Kruskal stress-1 over all landmark–vertex pairs:
+  /// sqrt(Σ (|y_l - y_v| - d(l, v))² / Σ d(l, v)²), d the fast-marching distance.
+  double stress = 0;
+};
+
+/// Canonical form by landmark MDS (de Silva & Tenenbaum 2004, "Sparse multidimensional scaling
+/// using landmark points"): classical MDS of the landmarks' geodesic distance matrix (its top 3
+/// eigenpairs, Eigen's SelfAdjointEigenSolver on the #landmarks² matrix), then every vertex is
+/// placed by distance-based triangulation, y = -1/2 L# (δ_v - δ_mean), from its squared
+/// distances δ_v to the landmarks. Cost: #landmarks full marches (parallel) plus
+/// O(#landmarks · #V). The mesh must be connected (InvalidInput otherwise: geodesic distances
+/// between components are undefined; pass the largest component).
+CanonicalFormResult canonical_form(const FastMarching& fm,
+                                   const CanonicalFormOptions& options = {});
+
+}  // namespace bodyshape
