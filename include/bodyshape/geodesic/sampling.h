@@ -60,8 +60,11 @@ struct AverageGeodesicResult {
 /// farthest-point sources). Estimator: for k farthest-point sources s_i, full marches give the
 /// exact vertex mean m_i = mean_v d(s_i, v); the outer mean over u is a quadrature with the
 /// sources as nodes and their Voronoi cells as weights, s = Σ_i (n_i / #V) m_i, n_i = vertices
-/// nearest to s_i. This is vertex-weighted like the paper's definition (not area-weighted), and
-/// on a mesh of even density it converges quickly (k = 64 gives ~0.1 % on a sphere).
+/// nearest to s_i. This is vertex-weighted like the paper's definition (not area-weighted: on a
+/// registered mesh every vertex is a corresponding body point, so the vertex mean is what stays
+/// comparable across the database). Measured against the exact all-pairs mean of the same
+/// marching distances: 0.035 % off with 16 sources on an icosphere, 0.3 % with 64 sources on a
+/// plane of strongly uneven density (where the unweighted source mean is 6.5 % off).
 /// The k full marches run in parallel (one FastMarching copy per thread).
 AverageGeodesicResult average_geodesic_distance(FastMarching& fm,
                                                 const AverageGeodesicOptions& options = {});
