@@ -68,15 +68,18 @@ CanonicalFormResult canonical_form(const FastMarching& fm, const CanonicalFormOp
   }
   // Pseudo-inverse transpose of the landmark embedding: row k = v_k^T / sqrt(λ_k), for the
   // three largest eigenvalues (ascending order in Eigen); a non-positive one gives a zero axis.
+  // Eigenvalues below a relative 1e-9 of the largest are rounding noise of a lower-dimensional
+  // shape (a flat strip has a zero third one): their axis is set to zero, not blown up.
   Eigen::Matrix<double, 3, Eigen::Dynamic> Lsharp(3, n);
+  const double lambda_max = eig.eigenvalues()[n - 1];
   for (int k = 0; k < 3; ++k) {
     const double lambda = eig.eigenvalues()[n - 1 - k];
-    r.eigenvalues[k] = lambda;
+    r.eigenvalues[k] = lambda / n;  // variance of the landmark embedding along axis k
     Eigen::VectorXd vk = eig.eigenvectors().col(n - 1 - k);
     Eigen::Index arg = 0;
     vk.cwiseAbs().maxCoeff(&arg);
     if (vk[arg] < 0) vk = -vk;  // deterministic sign
-    if (lambda > 0) {
+    if (lambda > 1e-9 * lambda_max) {
       Lsharp.row(k) = (vk / std::sqrt(lambda)).transpose();
     } else {
       Lsharp.row(k).setZero();

@@ -28,8 +28,9 @@ struct CanonicalFormResult {
   Vertices V;
   /// The landmark vertices (farthest-point order).
   std::vector<int> landmarks;
-  /// The three largest eigenvalues (m²) of the landmarks' double-centred squared-distance
-  /// matrix B = -1/2 H Δ² H, descending.
+  /// Variance (m²) of the landmarks' embedding along each axis, descending: the three largest
+  /// eigenvalues of the double-centred squared-distance matrix B = -1/2 H Δ² H divided by
+  /// #landmarks. An axis whose eigenvalue is not positive (a flat shape) is all zeros.
   Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();
   /// Kruskal stress-1 over all landmark–vertex pairs:
   /// sqrt(Σ (|y_l - y_v| - d(l, v))² / Σ d(l, v)²), d the fast-marching distance.
