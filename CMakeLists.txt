@@ -28,6 +28,10 @@ find_package(CURL REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(embree 3 REQUIRED)
+# OpenVDB 10 (sparse TSDF volume and mesh extraction of the virtual scanner): Debian ships only a
+# Find module, not a config file.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES LBFGSpp REQUIRED)
 cmake_path(GET LBFGSPP_INCLUDE_DIR PARENT_PATH LBFGSPP_ROOT)
 
@@ -39,7 +43,7 @@ add_library(bodyshape STATIC ${BODYSHAPE_SOURCES})
 target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree)
+  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree OpenVDB::openvdb)
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 target_compile_definitions(bodyshape PUBLIC
   BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
