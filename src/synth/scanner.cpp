@@ -53,6 +53,7 @@ struct EmbreeScene {
                   std::to_string(rtcGetDeviceError(nullptr)) + ")");
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+    rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);  // watertight: no rays through shared edges
     for (const Mesh* m : meshes) {
       if (m->F.rows() == 0) continue;
       RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -150,6 +151,12 @@ void check_options(const ScannerOptions& o) {
   if (!(o.truncation >= 0)) throw InvalidInput("ScannerOptions.truncation must be >= 0");
   if (o.truncation > 0 && o.truncation < o.voxel_size)
     throw InvalidInput("ScannerOptions.truncation must be at least one voxel_size");
+  if (!(o.behind_truncation >= 0))
+    throw InvalidInput("ScannerOptions.behind_truncation must be >= 0");
+  if (o.behind_truncation > 0 && o.behind_truncation < o.voxel_size)
+    throw InvalidInput("ScannerOptions.behind_truncation must be at least one voxel_size");
+  if (!(o.free_space_weight >= 0))
+    throw InvalidInput("ScannerOptions.free_space_weight must be >= 0");
   if (!(o.max_incidence_angle > 0 && o.max_incidence_angle <= 0.5 * M_PI))
     throw InvalidInput("ScannerOptions.max_incidence_angle must be in (0, pi/2] radians");
   if (o.cameras_per_ring < 0) throw InvalidInput("ScannerOptions.cameras_per_ring must be >= 0");
@@ -159,6 +166,9 @@ void check_options(const ScannerOptions& o) {
 
 double truncation_of(const ScannerOptions& o) {
   return o.truncation > 0 ? o.truncation : 3.0 * o.voxel_size;
+}
+double behind_truncation_of(const ScannerOptions& o) {
+  return o.behind_truncation > 0 ? o.behind_truncation : 2.0 * o.voxel_size;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -408,6 +418,8 @@ Mesh fuse_depth_maps(const std::vector<DepthMap>& maps, const ScannerOptions& op
   leaves.reserve(tree.leafCount());
   for (auto it = tree.beginLeaf(); it; ++it) leaves.push_back(it.getLeaf());
   const double max_offset = 2.0 * trunc;  // hit must be near the voxel (silhouettes)
+  const double behind = behind_truncation_of(options);
+  const double wfree = options.free_space_weight;
   std::size_t observed = 0;
 #pragma omp parallel for schedule(dynamic, 8) reduction(+ : observed)
   for (std::size_t li = 0; li < leaves.size(); ++li) {
@@ -423,16 +435,31 @@ Mesh fuse_depth_maps(const std::vector<DepthMap>& maps, const ScannerOptions& op
         if (!fr.project(xw, px, py, z)) continue;
         const std::size_t idx = static_cast<std::size_t>(py) * fr.width + px;
         const float d = maps[m].depth[idx];
-        if (!std::isfinite(d)) continue;
+        if (!std::isfinite(d)) {
+          // The pixel's ray passes the voxel and hits nothing: free space (KinectFusion carves).
+          if (z >= options.min_depth && z <= options.max_depth)
+            wsum += wfree, dsum += wfree * trunc;
+          continue;
+        }
         const Eigen::Vector3d dir = fr.ray(px, py);
+        const double along = (static_cast<double>(d) - z) * dir.norm();  // > 0: voxel in front
         const Eigen::Vector3d p = fr.c + static_cast<double>(d) * dir;
-        if ((xw - p).norm() > max_offset) continue;
-        const Eigen::Vector3d n = maps[m].normal[idx].cast<double>();
-        const double sdf = n.dot(xw - p);
-        if (sdf < -trunc || sdf > trunc) continue;
-        const double w = -n.dot(dir.normalized());  // cos θ > 0: n faces the camera
-        wsum += w;
-        dsum += w * sdf;
+        if ((xw - p).norm() <= max_offset) {
+          const Eigen::Vector3d n = maps[m].normal[idx].cast<double>();
+          const double sdf = n.dot(xw - p);
+          if (sdf <= trunc) {
+            if (sdf < -behind) continue;
+            // cos θ weight (n faces the camera); behind the surface the weight ramps down to 0
+            // at −behind (Curless & Levoy): a voxel just behind an edge is often free space
+            // seen by other cameras, whose votes must win.
+            double w = -n.dot(dir.normalized());
+            if (sdf < 0) w *= 1.0 + sdf / behind;
+            wsum += w;
+            dsum += w * sdf;
+            continue;
+          }
+        }
+        if (along > trunc) wsum += wfree, dsum += wfree * trunc;  // free space in front
       }
       if (wsum > 0) {
         it.setValue(static_cast<float>(dsum / wsum));

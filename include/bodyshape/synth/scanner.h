@@ -75,6 +75,14 @@ struct ScannerOptions {
   /// Truncation distance of the TSDF, m; 0 means 3 voxel sizes. Voxels farther than this from
   /// every observed surface are not stored (narrow band).
   double truncation = 0.0;
+  /// How far behind an observed surface a depth map still votes, m; 0 means 2 voxel sizes.
+  /// Short, because behind a sharp edge lies free space seen by other cameras: a long
+  /// behind-band makes the surface overshoot edges (the TSDF's classic corner artefact).
+  double behind_truncation = 0.0;
+  /// Weight of a free-space vote (+truncation) when a pixel's ray passes a band voxel and hits
+  /// nothing, or hits a surface more than `truncation` behind it (KinectFusion's carving).
+  /// Surface votes weigh cos θ ≤ 1.
+  double free_space_weight = 0.0;
   /// Drop connected components of the fused mesh with fewer faces than this (specks fused from
   /// a few grazing rays). 0 keeps everything.
   int min_component_faces = 100;
