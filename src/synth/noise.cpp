@@ -169,16 +169,17 @@ NoiseResult add_noise(const Mesh& mesh, const NoiseOptions& options) {
     std::size_t loops = boundary_loops(cur).size();
     const int comps = surface_components(cur, mesh.V.rows());
     std::uniform_int_distribution<Eigen::Index> pick(0, mesh.V.rows() - 1);
-    const int max_attempts = 50 * options.holes;
+    const int max_attempts = 10 * options.holes + 50;
     int attempts = 0;
+    // Neighbours and boundary flags of the current surface, refreshed after each accepted hole.
+    std::vector<std::vector<int>> nbrs_all = vertex_neighbors(cur, mesh.V.rows());
+    std::vector<char> on_boundary(static_cast<std::size_t>(mesh.V.rows()), 0);
+    for (const auto& loop : boundary_loops(cur))
+      for (int v : loop) on_boundary[static_cast<std::size_t>(v)] = 1;
     while (res.holes_made < options.holes && attempts < max_attempts) {
       ++attempts;
       const int seed = static_cast<int>(pick(rng));
-      const auto& nbrs_all = vertex_neighbors(cur, mesh.V.rows());
       if (nbrs_all[static_cast<std::size_t>(seed)].empty()) continue;  // removed or isolated
-      std::vector<char> on_boundary(static_cast<std::size_t>(mesh.V.rows()), 0);
-      for (const auto& loop : boundary_loops(cur))
-        for (int v : loop) on_boundary[static_cast<std::size_t>(v)] = 1;
       const std::vector<double> dist = dijkstra(mesh.V, nbrs_all, seed, margin);
       bool clear = true;
       for (std::size_t v = 0; v < dist.size() && clear; ++v)
@@ -198,6 +199,10 @@ NoiseResult add_noise(const Mesh& mesh, const NoiseOptions& options) {
       removed = std::move(trial);
       cur = next;
       loops = next_loops;
+      nbrs_all = vertex_neighbors(cur, mesh.V.rows());
+      std::fill(on_boundary.begin(), on_boundary.end(), 0);
+      for (const auto& loop : boundary_loops(cur))
+        for (int v : loop) on_boundary[static_cast<std::size_t>(v)] = 1;
       res.faces_removed += nrem;
       ++res.holes_made;
     }

@@ -68,7 +68,7 @@ struct NoiseResult {
 /// Corrupt `mesh` (faces required). Order: (1) holes, each a patch around a random seed vertex
 /// that stays clear (by 2 mean edge lengths) of existing boundaries and other holes, accepted
 /// only if it adds exactly one boundary loop and does not split a component (so hole counts
-/// are exact; up to 50 seeds per hole are tried); unreferenced vertices are then dropped and
+/// are exact; up to 10·holes + 50 seeds are tried); unreferenced vertices are then dropped and
 /// vertex indices change; (2) Gaussian noise on every remaining vertex; (3) outliers along the
 /// input's normals (mesh.N if given, else area-weighted vertex normals). R and r are those of
 /// the input. If the input has normals, the output's are recomputed from the corrupted
