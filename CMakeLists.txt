@@ -29,6 +29,10 @@ find_package(OpenSSL REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(Ceres 2 REQUIRED)
+# OpenVDB 10 (sparse TSDF volume and mesh extraction of the virtual scanner): Debian ships only a
+# Find module, not a config file.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
@@ -48,7 +52,8 @@ add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generate
 target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  Threads::Threads nanoflann::nanoflann Ceres::ceres PRIVATE CURL::libcurl OpenSSL::Crypto embree PkgConfig::STB PkgConfig::LIBZIP)
+  Threads::Threads nanoflann::nanoflann Ceres::ceres PRIVATE CURL::libcurl OpenSSL::Crypto embree
+  OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP)
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 target_compile_definitions(bodyshape PUBLIC
   BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
