@@ -1,0 +1,107 @@
+// Reconstruction of a mesh from localised Laplace coordinates: minimisation of E_human
+// (paper §5.4, eq. 8), started from a given mesh T_i so that its posture is kept, then the
+// scaling to the scale s of the shape space point (DESIGN §5).
+//
+//   E_human(v) = Σ_j ‖ v_j − (1/deg j) Σ_{k∈N1(j)} v_k − (ω_j^1 f1(v_j) + ω_j^2 f2(v_j)
+//                                                          + ω_j^3 f3(v_j)) ‖²        (eq. 8)
+//
+// with the frames f (laplace_coordinates.h) functions of v: f1 through the area-weighted normal
+// (the faces around v_j), f2 and f3 also through the first neighbour v_k. The gradient below is
+// exact, including these dependencies.
+//
+// Null space: E_human is invariant to translations (Laplacian rows sum to zero, frames are
+// translation invariant) and to rotations (frames rotate with the mesh). Both are harmless for the
+// quasi-Newton method: every gradient sums to zero over the vertices, so no step moves the
+// centroid, and the rotation is the one of the start mesh (that is how the posture is kept).
+// The result is nevertheless re-centred on the start's centroid exactly. The fixed-frame linear
+// solver (below) removes the translation null space with a tiny proximal term μ‖v − v_prev‖².
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+
+#include "bodyshape/mesh/mesh.h"
+#include "bodyshape/shape_space/laplace_coordinates.h"
+
+namespace bodyshape {
+
+/// E_human (paper eq. 8) of the mesh V (#V by 3, metres) for target coordinates ω (#V by 3,
+/// metres), in m². If `gradient` is given it receives ∂E/∂V (#V by 3).
+double human_energy(const Vertices& V, const LaplaceTopology& topo, const Vertices& omega,
+                    Vertices* gradient = nullptr);
+
+enum class ReconstructionMethod {
+  /// Paper §5.4: L-BFGS on E_human with the exact gradient, started from T_i.
+  QuasiNewton,
+  /// Fixed-frame iterations only: with the frames frozen at the current v, E_human is the linear
+  /// least-squares problem ‖L v − δ(ω, f)‖², solved with one sparse Cholesky factorisation of
+  /// LᵀL + μI (the factor does not depend on v: it is computed once); then the frames are
+  /// updated and the solve repeated.
+  FixedFrame,
+  /// The two-stage scheme of Wuhrer, Shu & Xi 2012 that the paper cites (§5.4): fixed-frame
+  /// iterations to get close, then L-BFGS on the full E_human.
+  FixedFrameThenQuasiNewton,
+};
+
+enum class ReconstructionStatus {
+  Converged,          ///< gradient or energy-change tolerance reached
+  MaxIterations,      ///< the iteration limit was reached first
+  LineSearchFailed,   ///< the L-BFGS line search could not decrease E_human any further
+};
+
+const char* to_string(ReconstructionStatus status);
+
+struct ReconstructionOptions {
+  ReconstructionMethod method = ReconstructionMethod::QuasiNewton;  ///< paper §5.4
+  /// L-BFGS: maximum iterations.
+  int max_iterations = 2000;
+  /// L-BFGS: number of correction pairs kept (LBFGS++ `m`).
+  int history = 10;
+  /// L-BFGS stops when ‖∇E‖ ≤ gradient_tolerance · ‖∇E(T_i)‖.
+  double gradient_tolerance = 1e-9;
+  /// L-BFGS also stops when E decreased by less than energy_tolerance · E(T_i) over the last
+  /// 10 iterations (0 disables the test).
+  double energy_tolerance = 1e-14;
+  /// Fixed-frame iterations: maximum outer iterations, and stop when E_human decreases by less
+  /// than fixed_frame_tolerance (relative) in one iteration.
+  int max_fixed_frame_iterations = 50;
+  double fixed_frame_tolerance = 1e-4;
+  /// Proximal weight μ (relative to the mean diagonal of LᵀL) that fixes the translation null
+  /// space of the fixed-frame system; small enough not to bias the solution.
+  double proximal_weight = 1e-9;
+
+  /// Target scale s (metres, the average geodesic distance of the shape space point); ≤ 0 skips
+  /// the final scaling. With s > 0, `average_geodesic_distance` must be set: after minimisation
+  /// the mesh is scaled about its centroid by s / average_geodesic_distance(V, F) (DESIGN §5).
+  double target_scale = 0;
+  std::function<double(const Vertices&, const Faces&)> average_geodesic_distance;
+};
+
+struct ReconstructionResult {
+  Vertices V;  ///< #V by 3 reconstructed vertices (metres)
+  ReconstructionStatus status = ReconstructionStatus::Converged;
+  int iterations = 0;              ///< L-BFGS iterations
+  int fixed_frame_iterations = 0;  ///< outer fixed-frame iterations
+  double initial_energy = 0;       ///< E_human at the start mesh, m²
+  double final_energy = 0;         ///< E_human at the result before scaling, m²
+  double scale_factor = 1;         ///< factor applied about the centroid (1 if not scaled)
+  double seconds = 0;              ///< wall time
+  std::string message;             ///< one line: method, status, energies
+
+};
+
+/// Deforms `start` (#V by 3, the mesh T_i in the topology `topo`) so that its localised Laplace
+/// coordinates become `omega` (#V by 3), by minimising E_human (paper eq. 8); then scales it to
+/// `options.target_scale` if set. Throws InvalidInput for mismatched sizes or bad options;
+/// non-convergence is a status.
+ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
+                                                  const LaplaceTopology& topo,
+                                                  const Vertices& omega,
+                                                  const ReconstructionOptions& options = {});
+
+/// Scales V about its centroid by target_scale / current_scale (DESIGN §5: "scale about the
+/// centroid so the average geodesic distance matches s"); returns the factor.
+double scale_about_centroid(Vertices& V, double current_scale, double target_scale);
+
+}  // namespace bodyshape

@@ -1,0 +1,313 @@
+// E_human (paper §5.4, eq. 8), its exact gradient, and its minimisation.
+#include "bodyshape/shape_space/reconstruction.h"
+
+#include <Eigen/SparseCholesky>
+#include <LBFGS.h>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "bodyshape/core/error.h"
+#include "bodyshape/mesh/topology.h"
+#include "shape_space/frame_math.h"
+
+namespace bodyshape {
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+/// Evaluates E_human and its gradient, holding the per-call buffers so that the many evaluations
+/// of one minimisation allocate nothing.
+///
+/// Gradient (reverse mode, per vertex j with residual r_j and g_j = 2 r_j, h = −g_j):
+///   linear part  ∂/∂v_j += g_j,  ∂/∂v_k −= g_j/deg j for k ∈ N1(j);
+///   f3 = f1 × f2:  b3 = ω³h,  ā_f1 = ω¹h + f2 × b3,  ā_f2 = ω²h + b3 × f1;
+///   f2 = t/‖t‖:    ā_t = (I − f2 f2ᵀ) ā_f2 / ‖t‖;
+///   t = e − (f1·e) f1, e = v_k − v_j:  ā_e = ā_t − (f1·ā_t) f1,
+///                                      ā_f1 −= (f1·ā_t) e + (f1·e) ā_t;
+///   f1 = N/‖N‖:    ā_N = (I − f1 f1ᵀ) ā_f1 / ‖N‖;
+///   N_j = Σ_{f∋j} c_f, c_f = (p1 − p0) × (p2 − p0):  ∂c_f/∂p_a maps ā to (p_{a+1} − p_{a+2}) × ā.
+/// Every scatter is turned into a gather (one-rings are symmetric; the reverse first-neighbour
+/// map and the vertex→face map come from LaplaceTopology), so the OpenMP loops write disjoint
+/// rows and the result does not depend on the thread count.
+class HumanEnergy {
+ public:
+  HumanEnergy(const LaplaceTopology& topo, const Vertices& omega) : topo_(topo), omega_(omega) {
+    const Eigen::Index n = topo.num_vertices();
+    g_.resize(n, 3);
+    gd_.resize(n, 3);
+    ae_.resize(n, 3);
+    an_.resize(n, 3);
+    af_.resize(topo.faces().rows(), 3);
+  }
+
+  double operator()(const Vertices& V, Vertices* grad) {
+    const Eigen::Index n = V.rows();
+    const Faces& F = topo_.faces();
+    detail::face_crosses(V, F, cross_);
+    double energy = 0;
+#pragma omp parallel for schedule(static) reduction(+ : energy) if (n > detail::kParallelMin)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const detail::Frame fr = detail::vertex_frame(V, topo_, cross_, j);
+      const double w1 = omega_(j, 0), w2 = omega_(j, 1), w3 = omega_(j, 2);
+      const Vec3 r =
+          detail::laplace_offset(V, topo_, j) - (w1 * fr.f1 + w2 * fr.f2 + w3 * fr.f3);
+      energy += r.squaredNorm();
+      if (!grad) continue;
+      const Vec3 g = 2.0 * r;
+      const Vec3 h = -g;
+      Vec3 an = Vec3::Zero(), ae = Vec3::Zero();
+      if (fr.normal_norm > 0) {
+        const Vec3 b3 = w3 * h;
+        Vec3 a_f1 = w1 * h + fr.f2.cross(b3);
+        if (fr.tangent_norm > 0) {
+          const Vec3 a_f2 = w2 * h + b3.cross(fr.f1);
+          const Vec3 a_t = (a_f2 - fr.f2 * fr.f2.dot(a_f2)) / fr.tangent_norm;
+          const double p = fr.f1.dot(a_t);
+          ae = a_t - p * fr.f1;
+          a_f1 -= p * fr.e + fr.f1.dot(fr.e) * a_t;
+        }
+        an = (a_f1 - fr.f1 * fr.f1.dot(a_f1)) / fr.normal_norm;
+      }
+      g_.row(j) = g.transpose();
+      gd_.row(j) = g.transpose() / static_cast<double>(topo_.degree(j));
+      ae_.row(j) = ae.transpose();
+      an_.row(j) = an.transpose();
+    }
+    if (!grad) return energy;
+
+#pragma omp parallel for schedule(static) if (F.rows() > detail::kParallelMin)
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      af_.row(f) = an_.row(F(f, 0)) + an_.row(F(f, 1)) + an_.row(F(f, 2));
+
+    grad->resize(n, 3);
+    const auto& rs = topo_.ring_start();
+    const auto& ri = topo_.ring_index();
+    const auto& qs = topo_.first_of_start();
+    const auto& qi = topo_.first_of_index();
+    const auto& fs = topo_.face_start();
+    const auto& fi = topo_.face_index();
+#pragma omp parallel for schedule(static) if (n > detail::kParallelMin)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Vec3 gi = g_.row(i).transpose() - ae_.row(i).transpose();
+      for (int a = rs[i]; a < rs[i + 1]; ++a) gi -= gd_.row(ri[a]).transpose();
+      for (int a = qs[i]; a < qs[i + 1]; ++a) gi += ae_.row(qi[a]).transpose();
+      for (int a = fs[i]; a < fs[i + 1]; ++a) {
+        const int f = fi[a];
+        const int c = F(f, 0) == i ? 0 : (F(f, 1) == i ? 1 : 2);
+        const Vec3 d = V.row(F(f, (c + 1) % 3)).transpose() - V.row(F(f, (c + 2) % 3)).transpose();
+        gi += d.cross(af_.row(f).transpose());
+      }
+      grad->row(i) = gi.transpose();
+    }
+    return energy;
+  }
+
+ private:
+  const LaplaceTopology& topo_;
+  const Vertices& omega_;
+  Vertices cross_, g_, gd_, ae_, an_, af_;
+};
+
+void check_inputs(const Vertices& start, const LaplaceTopology& topo, const Vertices& omega,
+                  const char* what) {
+  if (start.rows() != topo.num_vertices())
+    throw InvalidInput(std::string(what) + ": the mesh has " + std::to_string(start.rows()) +
+                       " vertices, the topology " + std::to_string(topo.num_vertices()));
+  if (omega.rows() != topo.num_vertices())
+    throw InvalidInput(std::string(what) + ": omega has " + std::to_string(omega.rows()) +
+                       " rows, the topology " + std::to_string(topo.num_vertices()) +
+                       " vertices");
+  if (!start.allFinite()) throw InvalidInput(std::string(what) + ": the mesh is not finite");
+  if (!omega.allFinite()) throw InvalidInput(std::string(what) + ": omega is not finite");
+}
+
+/// The L-BFGS objective on normalised coordinates x = (V − c)/ℓ, value E_human(V)/E_human(T_i),
+/// so that LBFGS++'s absolute tolerances are relative ones. Remembers the best point, which is
+/// the answer if a line search throws with x at a trial point.
+struct NormalisedObjective {
+  NormalisedObjective(const LaplaceTopology& topo, const Vertices& omega_n)
+      : energy(topo, omega_n), n(topo.num_vertices()) {}
+  HumanEnergy energy;
+  Eigen::Index n;
+  double inv_e0 = 1;
+  Vertices V, G;
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd best_x;
+
+  double operator()(const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
+    V = Eigen::Map<const Vertices>(x.data(), n, 3);
+    const double e = energy(V, &G) * inv_e0;
+    grad = Eigen::Map<const Eigen::VectorXd>(G.data(), 3 * n) * inv_e0;
+    if (e < best) {
+      best = e;
+      best_x = x;
+    }
+    return e;
+  }
+};
+
+}  // namespace
+
+const char* to_string(ReconstructionStatus status) {
+  switch (status) {
+    case ReconstructionStatus::Converged: return "converged";
+    case ReconstructionStatus::MaxIterations: return "max iterations";
+    case ReconstructionStatus::LineSearchFailed: return "line search failed";
+  }
+  return "unknown";
+}
+
+double human_energy(const Vertices& V, const LaplaceTopology& topo, const Vertices& omega,
+                    Vertices* gradient) {
+  check_inputs(V, topo, omega, "human_energy");
+  HumanEnergy e(topo, omega);
+  return e(V, gradient);
+}
+
+double scale_about_centroid(Vertices& V, double current_scale, double target_scale) {
+  if (!(current_scale > 0) || !(target_scale > 0) || !std::isfinite(current_scale) ||
+      !std::isfinite(target_scale))
+    throw InvalidInput("scale_about_centroid: scales must be positive and finite (current " +
+                       std::to_string(current_scale) + ", target " +
+                       std::to_string(target_scale) + ")");
+  const double factor = target_scale / current_scale;
+  const Eigen::RowVector3d c = V.colwise().mean();
+  V = ((V.rowwise() - c) * factor).rowwise() + c;
+  return factor;
+}
+
+namespace {
+
+/// Fixed-frame iterations (see ReconstructionMethod::FixedFrame). Updates V in place and returns
+/// the number of outer iterations; `energy` is E_human at the returned V.
+int fixed_frame_iterations(Vertices& V, const LaplaceTopology& topo, const Vertices& omega,
+                           const ReconstructionOptions& opt, double& energy) {
+  const Eigen::SparseMatrix<double> L = combinatorial_laplacian(topo);
+  const Eigen::SparseMatrix<double> Lt = L.transpose();
+  Eigen::SparseMatrix<double> A = Lt * L;
+  const double mu = opt.proximal_weight * A.diagonal().mean();
+  for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) += mu;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+  if (ldlt.info() != Eigen::Success)
+    throw Error("reconstruct_from_coordinates: the factorisation of LᵀL + μI failed");
+  // The fixed point is not monotone in E_human (the frames of the new iterate differ from the
+  // frozen ones), so a rise is tolerated for a few iterations and the best iterate is returned.
+  int it = 0, since_best = 0;
+  Eigen::MatrixX3d X, rhs;
+  Vertices cur = V;
+  double cur_energy = energy;
+  for (; it < opt.max_fixed_frame_iterations && since_best < 3; ++it) {
+    const Vertices delta = offsets_from_coordinates(omega, local_frames(cur, topo));
+    rhs = Lt * Eigen::MatrixX3d(delta) + mu * Eigen::MatrixX3d(cur);
+    X = ldlt.solve(rhs);
+    cur = X;
+    const double en = human_energy(cur, topo, omega);
+    const bool small = std::abs(cur_energy - en) <= opt.fixed_frame_tolerance * cur_energy;
+    cur_energy = en;
+    if (en < energy) {
+      V = cur;
+      energy = en;
+      since_best = 0;
+    } else {
+      ++since_best;
+    }
+    if (small) {
+      ++it;
+      break;
+    }
+  }
+  return it;
+}
+
+}  // namespace
+
+ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
+                                                  const LaplaceTopology& topo,
+                                                  const Vertices& omega,
+                                                  const ReconstructionOptions& opt) {
+  check_inputs(start, topo, omega, "reconstruct_from_coordinates");
+  if (opt.max_iterations < 0 || opt.history < 1 || opt.gradient_tolerance < 0 ||
+      opt.energy_tolerance < 0 || opt.max_fixed_frame_iterations < 0 ||
+      opt.fixed_frame_tolerance < 0 || !(opt.proximal_weight > 0))
+    throw InvalidInput(
+        "reconstruct_from_coordinates: options out of range (iterations >= 0, history >= 1, "
+        "tolerances >= 0, proximal_weight > 0)");
+  if (opt.target_scale > 0 && !opt.average_geodesic_distance)
+    throw InvalidInput(
+        "reconstruct_from_coordinates: target_scale is set but average_geodesic_distance is not");
+  const auto t0 = std::chrono::steady_clock::now();
+  ReconstructionResult res;
+  res.V = start;
+  const Eigen::RowVector3d centroid = start.colwise().mean();
+  res.initial_energy = human_energy(start, topo, omega);
+  double energy = res.initial_energy;
+
+  if (opt.method != ReconstructionMethod::QuasiNewton && energy > 0)
+    res.fixed_frame_iterations = fixed_frame_iterations(res.V, topo, omega, opt, energy);
+
+  if (opt.method != ReconstructionMethod::FixedFrame && energy > 0) {
+    // Normalise: x = (V − c)/ℓ and ω/ℓ (E_human is homogeneous of degree 2 under scaling), and
+    // divide by the start energy, so the tolerances are relative and independent of units.
+    // The objective remembers the best point it evaluated (the answer if a line search throws).
+    const Eigen::Index n = start.rows();
+    const double ell = mean_edge_length(start, topo.faces());
+    const Vertices omega_n = omega / ell;
+    NormalisedObjective obj(topo, omega_n);
+    // Normalised by the original start's energy and gradient (not by those of the fixed-frame
+    // result), so the tolerances mean the same for every method.
+    obj.inv_e0 = (ell * ell) / res.initial_energy;
+    const Vertices S0 = (start.rowwise() - centroid) / ell;
+    obj.energy(S0, &obj.G);
+    const double g_start = obj.G.norm() * obj.inv_e0;
+    const Vertices X0 = (res.V.rowwise() - centroid) / ell;
+    Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(X0.data(), 3 * n);
+    LBFGSpp::LBFGSParam<double> param;
+    param.m = opt.history;
+    param.epsilon = opt.gradient_tolerance * g_start;
+    param.epsilon_rel = 0;
+    param.past = opt.energy_tolerance > 0 ? 10 : 0;
+    param.delta = opt.energy_tolerance;
+    param.max_iterations = opt.max_iterations;
+    param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
+    param.max_linesearch = 40;
+    LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
+    double fx = 0;
+    try {
+      res.iterations = solver.minimize(obj, x, fx);
+      Eigen::VectorXd g(3 * n);
+      obj(x, g);
+      res.status = (res.iterations >= opt.max_iterations && g.norm() > param.epsilon)
+                       ? ReconstructionStatus::MaxIterations
+                       : ReconstructionStatus::Converged;
+    } catch (const std::exception& e) {
+      // LBFGS++ throws when the line search cannot make progress (typically at the rounding
+      // floor of E_human); the best point seen is kept.
+      res.status = ReconstructionStatus::LineSearchFailed;
+      res.message = e.what();
+    }
+    const Vertices Vb = Eigen::Map<const Vertices>(obj.best_x.data(), n, 3);
+    res.V = (Vb * ell).rowwise() + centroid;
+  }
+  // Translation null space: put the centroid back exactly where the start mesh had it.
+  res.V.rowwise() += centroid - res.V.colwise().mean();
+  res.final_energy = human_energy(res.V, topo, omega);
+
+  if (opt.target_scale > 0) {
+    const double current = opt.average_geodesic_distance(res.V, topo.faces());
+    res.scale_factor = scale_about_centroid(res.V, current, opt.target_scale);
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::ostringstream msg;
+  msg << "E_human " << res.initial_energy << " -> " << res.final_energy << " m², "
+      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations
+      << " L-BFGS iterations, " << to_string(res.status);
+  if (!res.message.empty()) msg << " (" << res.message << ")";
+  res.message = msg.str();
+  return res;
+}
+
+}  // namespace bodyshape
