@@ -1,0 +1,99 @@
+#include "bodyshape/synth/database.h"
+
+#include <gtest/gtest.h>
+
+#include "bodyshape/core/error.h"
+#include "bodyshape/io/atomic_file.h"
+#include "bodyshape/io/mesh_io.h"
+#include "bodyshape/synth/subject.h"
+#include "test_util.h"
+
+namespace bodyshape {
+namespace {
+
+const BodyFactory& factory() {
+  static const BodyFactory f(testing::makehuman_dir());
+  return f;
+}
+
+TEST(Subject, JointsMatchTheRigAndFollowThePose) {
+  const Subject s = make_subject(factory(), ShapeParameters{});
+  // The 18 joints equal the collapsed skeleton of the skeleton module (DESIGN §3).
+  const Skeleton ref = makehuman_skeleton(factory().rig(), s.rest);
+  EXPECT_LT((s.skeleton.joints - ref.joints).cwiseAbs().maxCoeff(), 1e-12);
+  // Standard pose: posing changes nothing.
+  const PosedSubject rest = pose_subject(factory(), s, standard_pose(factory()).pose);
+  EXPECT_LT((rest.V - s.rest).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((rest.joints - s.skeleton.joints).cwiseAbs().maxCoeff(), 1e-12);
+  // In a library pose, each joint moved rigidly with its MakeHuman bone must agree with the
+  // joint recomputed from the posed vertices (MakeHuman joints are means of vertex lists that
+  // are skinned along): two independent routes to the same point.
+  for (int i = 0; i < 4; ++i) {
+    const PosedSubject p = pose_subject(factory(), s, library_pose(factory(), s, i).pose);
+    const Skeleton from_vertices = makehuman_skeleton(factory().rig(), p.V);
+    const double worst = (p.joints - from_vertices.joints).rowwise().norm().maxCoeff();
+    EXPECT_LT(worst, 0.03) << factory().poses()[size_t(i)].first;
+    EXPECT_TRUE(p.V.allFinite());
+  }
+}
+
+TEST(Database, SameSeedSameFilesAndOneTopology) {
+  testing::TempDir a, b;
+  DatabaseOptions o;
+  o.subjects = 3;
+  o.postures = 3;
+  o.seed = 42;
+  o.resolution = "proxy:female1605";
+  o.out = a.path();
+  const DatabaseResult ra = generate_database(factory(), o);
+  EXPECT_EQ(ra.meshes, 9);
+  o.out = b.path();
+  generate_database(factory(), o);
+  EXPECT_EQ(read_text_file(a / "database.json"), read_text_file(b / "database.json"));
+  const Database db = read_database(a.path());
+  ASSERT_EQ(db.meshes.size(), 9u);
+  EXPECT_EQ(db.shapes.size(), 3u);
+  Mesh first;
+  for (const auto& e : db.meshes) {
+    const Mesh m = read_mesh(e.file);
+    EXPECT_EQ(read_text_file(e.file),
+              read_text_file(b.path() / std::filesystem::relative(e.file, a.path())));
+    EXPECT_EQ(m.V.rows(), db.num_vertices);
+    EXPECT_TRUE(m.V.allFinite());
+    if (first.F.rows() == 0) first = m;
+    EXPECT_EQ(m.F, first.F);  // every mesh in the same topology
+    EXPECT_EQ(e.standard, e.posture == 0);
+  }
+  // A different seed gives different bodies.
+  testing::TempDir c;
+  o.seed = 43;
+  o.out = c.path();
+  generate_database(factory(), o);
+  EXPECT_NE(read_text_file(a / "database.json"), read_text_file(c / "database.json"));
+}
+
+TEST(Database, FullResolutionAndPaperSchedule) {
+  const auto k = paper_posture_schedule(114);
+  int total = 0, most = 0;
+  for (int v : k) {
+    total += v;
+    most = std::max(most, v);
+  }
+  EXPECT_EQ(total, 520);
+  EXPECT_EQ(most, 35);
+  testing::TempDir a;
+  DatabaseOptions o;
+  o.subjects = 2;
+  o.postures = 2;
+  o.out = a.path();
+  const DatabaseResult r = generate_database(factory(), o);
+  EXPECT_EQ(r.num_vertices, 13380);
+  const Database db = read_database(a.path());
+  for (const auto& e : db.meshes) EXPECT_EQ(read_mesh(e.file).V.rows(), 13380);
+  EXPECT_THROW(read_database(a.path() / "nothing"), IOError);
+  o.resolution = "proxy:nonexistent";
+  EXPECT_THROW(generate_database(factory(), o), InvalidInput);
+}
+
+}  // namespace
+}  // namespace bodyshape
