@@ -67,7 +67,7 @@ TEST(CanonicalForm, RolledStripMatchesTheFlatOneUpToRigidMotion) {
 TEST(CanonicalForm, MdsDistancesApproximateGeodesicOnesOnACurvedShape) {
   // A sphere is not isometric to any part of R³, so the stress measures a real compromise;
   // Euclidean distances of the embedding must still follow geodesic ones closely.
-  const Mesh m = testmesh::icosphere(3);
+  const Mesh m = icosphere(1.0, 3);
   const FastMarching fm(m);
   const CanonicalFormResult c = canonical_form(fm, options(120));
   // Compare embedded and geodesic distance over random pairs.
@@ -93,7 +93,7 @@ TEST(CanonicalForm, MdsDistancesApproximateGeodesicOnesOnACurvedShape) {
 }
 
 TEST(CanonicalForm, DeterministicAndRejectsDisconnectedMeshes) {
-  const Mesh m = testmesh::icosphere(2);
+  const Mesh m = icosphere(1.0, 2);
   const FastMarching fm(m);
   const auto a = canonical_form(fm, options(30)), b = canonical_form(fm, options(30));
   EXPECT_EQ(a.V, b.V);

@@ -71,7 +71,7 @@ TEST(DiskArea, PlaneDescriptorIsOne) {
 
 // Sphere of radius R: the cap of geodesic radius a has area 2πR²(1 - cos(a / R)).
 TEST(DiskArea, SphereDescriptorMatchesSphericalCap) {
-  for (const Mesh& m : {testmesh::icosphere(5, 0.15), testmesh::staggered_uv_sphere(160, 80)}) {
+  for (const Mesh& m : {icosphere(0.15, 5), testmesh::staggered_uv_sphere(160, 80)}) {
     const double R = m.V.row(0).norm();
     Mesh scaled = m;
     scaled.V *= 0.15 / R;
@@ -101,7 +101,7 @@ TEST(DiskArea, SphereDescriptorMatchesSphericalCap) {
 
 // The clipped-face integral equals a Monte-Carlo integral of the same piecewise-linear field.
 TEST(DiskArea, PartialFacesMatchMonteCarloOfInterpolatedField) {
-  const Mesh m = testmesh::icosphere(2, 0.3);  // coarse: most of the disk is partial faces
+  const Mesh m = icosphere(0.3, 2);  // coarse: most of the disk is partial faces
   FastMarching fm(m);
   fm.march(7);
   const Eigen::VectorXd radii = Eigen::VectorXd::LinSpaced(6, 0.02, 0.5);
@@ -148,7 +148,7 @@ TEST(DiskArea, AreaIsSmoothInTheRadius) {
 }
 
 TEST(DiskArea, BatchEqualsSingleAndRejectsBadRadii) {
-  const Mesh m = testmesh::icosphere(4, 0.2);
+  const Mesh m = icosphere(0.2, 4);
   const FastMarching fm(m);
   const std::vector<int> vs = {0, 5, 77, 1000, 2001, 13, 14, 15, 16, 17, 18, 19};
   const Eigen::MatrixXd D = disk_area_descriptors(fm, vs, descriptor_radii());

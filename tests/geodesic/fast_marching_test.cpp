@@ -138,7 +138,7 @@ TEST(FastMarching, ShearedPlaneAllTrianglesObtuse) {
 }
 
 TEST(FastMarching, IcosphereMatchesGreatCircle) {
-  const Mesh m = testmesh::icosphere(5);  // 10242 vertices
+  const Mesh m = icosphere(1.0, 5);  // 10242 vertices
   const int src = nearest_vertex(m, Eigen::Vector3d(0.3, -0.5, 0.8).normalized());
   compare("icosphere", m, src, great_circle_from(m, src, 1.0), 0.2, 0.01);
 }
@@ -152,7 +152,7 @@ TEST(FastMarching, StaggeredUvSphereWithObtuseTrianglesMatchesGreatCircle) {
 }
 
 TEST(FastMarching, TruncatedEqualsFullInsideRadius) {
-  for (const Mesh& m : {testmesh::icosphere(4, 0.5), testmesh::square(81, 1.0, 0.3, 3)}) {
+  for (const Mesh& m : {icosphere(0.5, 4), testmesh::square(81, 1.0, 0.3, 3)}) {
     FastMarching fm(m);
     fm.march(17);
     const Eigen::VectorXd full = fm.distance_vector();
@@ -183,7 +183,7 @@ TEST(FastMarching, TruncatedEqualsFullInsideRadius) {
 }
 
 TEST(FastMarching, ReusedBuffersGiveTheSameResultAsAFreshSolver) {
-  const Mesh m = testmesh::icosphere(3);
+  const Mesh m = icosphere(1.0, 3);
   FastMarching fresh(m), reused(m);
   reused.march(5, 0.3);
   reused.march(100);
@@ -216,7 +216,7 @@ TEST(FastMarching, MultipleSourcesWithInitialDistances) {
 }
 
 TEST(FastMarching, DisconnectedPartsStayUnreached) {
-  Mesh a = testmesh::icosphere(1), b = testmesh::icosphere(1);
+  Mesh a = icosphere(1.0, 1), b = icosphere(1.0, 1);
   Mesh m;
   m.V.resize(a.V.rows() * 2, 3);
   m.V << a.V, (b.V.rowwise() + Eigen::RowVector3d(5, 0, 0));
@@ -228,7 +228,7 @@ TEST(FastMarching, DisconnectedPartsStayUnreached) {
 }
 
 TEST(FastMarching, RejectsBadInput) {
-  Mesh m = testmesh::icosphere(1);
+  Mesh m = icosphere(1.0, 1);
   FastMarching fm(m);
   EXPECT_THROW(fm.march(-1), InvalidInput);
   EXPECT_THROW(fm.march(static_cast<int>(m.V.rows())), InvalidInput);

@@ -16,7 +16,7 @@ namespace bodyshape {
 namespace {
 
 TEST(FarthestPointSampling, SpreadsPointsOnTheSphereNearThePackingBound) {
-  const Mesh m = testmesh::icosphere(4);  // 2562 vertices
+  const Mesh m = icosphere(1.0, 4);  // 2562 vertices
   FastMarching fm(m);
   FarthestPointOptions o;
   o.count = 60;
@@ -54,7 +54,7 @@ TEST(FarthestPointSampling, SpreadsPointsOnTheSphereNearThePackingBound) {
 }
 
 TEST(FarthestPointSampling, SeedDecidesTheStartAndIsReproducible) {
-  const Mesh m = testmesh::icosphere(3);
+  const Mesh m = icosphere(1.0, 3);
   FastMarching fm(m);
   FarthestPointOptions o;
   o.count = 20;
@@ -96,7 +96,7 @@ TEST(FarthestPointSampling, PrunedMarchesEqualTheMinimumOverFullMarches) {
 }
 
 TEST(FarthestPointSampling, EveryComponentIsSampled) {
-  Mesh a = testmesh::icosphere(2), m;
+  Mesh a = icosphere(1.0, 2), m;
   m.V.resize(a.V.rows() * 2, 3);
   m.V << a.V, (a.V.rowwise() + Eigen::RowVector3d(4, 0, 0));
   m.F.resize(a.F.rows() * 2, 3);
@@ -115,7 +115,7 @@ TEST(AverageGeodesicDistance, SphereIsPiROverTwo) {
   // Uniform points on a sphere of radius R are on average πR/2 apart (the angle between two
   // uniform directions has density sin(θ)/2 on [0, π], mean π/2).
   for (double R : {1.0, 0.35}) {
-    const Mesh m = testmesh::icosphere(4, R);
+    const Mesh m = icosphere(R, 4);
     FastMarching fm(m);
     const AverageGeodesicResult r = average_geodesic_distance(fm);
     std::printf("[average geodesic distance, R = %.2f, 64 sources] %.5f vs πR/2 = %.5f (%.3f%%)\n",
@@ -130,7 +130,7 @@ TEST(AverageGeodesicDistance, SphereIsPiROverTwo) {
   // The estimator against the exact vertex mean of the same fast-marching distances: measured
   // -0.316 % above comes from the marching (the polyhedron is shorter than the sphere and the
   // fronts meet at the antipode), not from estimating with 64 sources.
-  const Mesh m = testmesh::icosphere(3);
+  const Mesh m = icosphere(1.0, 3);
   FastMarching fm(m);
   double all = 0;
   for (int s = 0; s < fm.num_vertices(); ++s) {

@@ -1,16 +1,17 @@
-// Analytic test meshes of the geodesic tests: planes (regular, perturbed, all-obtuse), spheres
-// (icosphere, staggered UV sphere with obtuse triangles), a strip and its isometric rolling.
+// Analytic test meshes of the geodesic tests beyond bodyshape/mesh/primitives.h: planes
+// (regular, jittered, all-obtuse), a staggered UV sphere whose triangles are obtuse, a strip and
+// its isometric rolling into a cylinder.
 #pragma once
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <map>
 #include <numbers>
 #include <random>
 #include <utility>
 #include <vector>
 
 #include "bodyshape/mesh/mesh.h"
+#include "bodyshape/mesh/primitives.h"
 
 namespace bodyshape::testmesh {
 
@@ -52,42 +53,6 @@ inline Mesh grid(int nx, int ny, Eigen::Vector2d p0, Eigen::Vector2d ex, Eigen::
 inline Mesh square(int n, double size, double jitter = 0.0, std::uint64_t seed = 1) {
   const double h = size / (n - 1);
   return grid(n, n, {-0.5 * size, -0.5 * size}, {h, 0}, {0, h}, jitter, seed);
-}
-
-/// Unit icosphere: icosahedron subdivided `levels` times, vertices projected on the sphere.
-inline Mesh icosphere(int levels, double radius = 1.0) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> P = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
-                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
-                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : P) p.normalize();
-  std::vector<Eigen::Vector3i> T = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      P.push_back((P[static_cast<size_t>(a)] + P[static_cast<size_t>(b)]).normalized());
-      const int id = static_cast<int>(P.size()) - 1;
-      mid.emplace(key, id);
-      return id;
-    };
-    std::vector<Eigen::Vector3i> T2;
-    for (const auto& f : T) {
-      const int a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
-      T2.emplace_back(f[0], a, c);
-      T2.emplace_back(f[1], b, a);
-      T2.emplace_back(f[2], c, b);
-      T2.emplace_back(a, b, c);
-    }
-    T = std::move(T2);
-  }
-  for (auto& p : P) p *= radius;
-  return from_lists(P, T);
 }
 
 /// Unit UV sphere with `rings` latitude rings between two pole vertices and `segments`
