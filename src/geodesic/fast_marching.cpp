@@ -115,15 +115,15 @@ FastMarching::FastMarching(const Vertices& V, const Faces& F) {
   std::vector<Pending> pending;
   pending.reserve(6 * nf + 16);
   auto add_corner = [&](int c, int a, int b, const Vec2& pa, const Vec2& pb) {
-    // Inverse Gram matrix of (pa, pb), the corner's edge vectors in its (possibly unfolded) plane.
+    // The corner's edge vectors pa, pb in its (possibly unfolded) plane.
     const double aa = pa.squaredNorm(), ab = pa.dot(pb), bb = pb.squaredNorm();
-    const double det = aa * bb - ab * ab;
-    const bool ok = det > kDegenerateRatio * aa * bb;
-    const double qaa = ok ? bb / det : 0, qab = ok ? -ab / det : 0, qbb = ok ? aa / det : 0;
+    const bool ok = aa * bb - ab * ab > kDegenerateRatio * aa * bb;
     const double la = std::sqrt(aa), lb = std::sqrt(bb), h = std::abs(cross2(pa, pb));
+    const auto f = [](double x) { return static_cast<float>(x); };
+    const float lab = f((pb - pa).norm());
     // Each stencil in the frame of its firing vertex: X on the x axis, Y above.
-    pending.push_back({a, {c, ok ? b : -1, qaa, qab, qbb, la, ab / la, h / la}});
-    pending.push_back({b, {c, ok ? a : -1, qbb, qab, qaa, lb, ab / lb, h / lb}});
+    pending.push_back({a, {c, ok ? b : -1, f(la), f(ab / la), f(h / la), lab}});
+    pending.push_back({b, {c, ok ? a : -1, f(lb), f(ab / lb), f(h / lb), lab}});
   };
   auto pos3 = [&](int v) -> Eigen::Vector3d { return V.row(v).transpose(); };
 
@@ -142,8 +142,8 @@ FastMarching::FastMarching(const Vertices& V, const Faces& F) {
       const double la = ea.norm(), lb = eb.norm();
       if (degenerate || la == 0 || lb == 0) {
         // Edge updates only.
-        pending.push_back({a, {c, -1, 0, 0, 0, la, 0, 0}});
-        pending.push_back({b, {c, -1, 0, 0, 0, lb, 0, 0}});
+        pending.push_back({a, {c, -1, static_cast<float>(la), 0, 0, 0}});
+        pending.push_back({b, {c, -1, static_cast<float>(lb), 0, 0, 0}});
         continue;
       }
       // The corner in its own plane: C at the origin, A on the x axis, B above it.
@@ -230,15 +230,18 @@ double FastMarching::planar_update(const Stencil& s, double dx, double dy) {
   // Planar front through (X, dx) and (Y, dy) with unit speed (KS98 §3): find d_C such that the
   // linear interpolant has |grad d| = 1, i.e. u = (dx, dy) - d_C (1, 1) satisfies u^T Q u = 1,
   // Q the inverse Gram matrix of (X - C, Y - C).
-  const double qx = s.qxx * dx + s.qxy * dy, qy = s.qxy * dx + s.qyy * dy;
-  const double ssum = s.qxx + 2 * s.qxy + s.qyy;
+  const double len = s.len, yx = s.yx, yy = s.yy;
+  const double det = len * len * yy * yy;  // Gram determinant of X = (len, 0), Y = (yx, yy)
+  const double qxx = (yx * yx + yy * yy) / det, qxy = -len * yx / det, qyy = len * len / det;
+  const double qx = qxx * dx + qxy * dy, qy = qxy * dx + qyy * dy;
+  const double ssum = qxx + 2 * qxy + qyy;
   const double b = qx + qy;
   const double disc = b * b - ssum * (dx * qx + dy * qy - 1);
   if (disc < 0) return kInf;
   const double t = (b + std::sqrt(disc)) / ssum;
   // Causality (t >= both values) and upwind: the characteristic reaching C comes from inside
   // the corner, i.e. Q (d - t 1) <= 0 componentwise.
-  if (t >= std::max(dx, dy) && qx - t * (s.qxx + s.qxy) <= 0 && qy - t * (s.qxy + s.qyy) <= 0) {
+  if (t >= std::max(dx, dy) && qx - t * (qxx + qxy) <= 0 && qy - t * (qxy + qyy) <= 0) {
     return t;
   }
   return kInf;
@@ -249,22 +252,17 @@ bool FastMarching::point_source_update(const Stencil& s, double dx_total, double
   // Frame: C = 0, X = (len, 0), Y = (yx, yy). The virtual source S lies on the far side of XY
   // from C with |S - X| = dx, |S - Y| = dy, the distances without the source's initial value.
   const double dx = dx_total - offset, dy = dy_total - offset;
-  const double ex0 = s.yx - s.len, ey0 = s.yy;
-  const double l = std::sqrt(ex0 * ex0 + ey0 * ey0);
-  const double ex = ex0 / l, ey = ey0 / l;
-  const double along = (dx * dx - dy * dy + l * l) / (2 * l);
+  const double len = s.len, yx = s.yx, yy = s.yy, l = s.l;
+  const double inv_l = 1.0 / l;
+  const double ex = (yx - len) * inv_l, ey = yy * inv_l;  // unit X -> Y
+  const double along = 0.5 * (dx * dx - dy * dy + l * l) * inv_l;
   const double h2 = dx * dx - along * along;
   if (h2 < 0) return false;  // |dx - dy| > |XY|: no such point, not a point-source front
-  // Normal of XY pointing away from C (n . X > 0).
-  double nx = -ey, ny = ex;
-  if (nx * s.len < 0) {
-    nx = -nx;
-    ny = -ny;
-  }
+  // (ey, -ex) is the normal of XY pointing away from C (its dot product with X is len * ey > 0).
   const double h = std::sqrt(h2);
-  const double sx = s.len + along * ex + h * nx, sy = along * ey + h * ny;
+  const double sx = len + along * ex + h * ey, sy = along * ey - h * ex;
   // Upwind: S = alpha X + beta Y with alpha, beta >= 0, so the ray S -> C enters through XY.
-  const double beta = sy / s.yy, alpha = (sx - beta * s.yx) / s.len;
+  const double beta = sy / yy, alpha = (sx - beta * yx) / len;
   if (alpha < 0 || beta < 0) return false;
   const double tc = std::sqrt(sx * sx + sy * sy);
   if (tc < std::max(dx, dy)) return false;  // causality

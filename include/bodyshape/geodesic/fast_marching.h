@@ -24,16 +24,19 @@ namespace bodyshape {
 /// The wave front assumed inside one triangle by the local update.
 enum class FrontModel {
   /// Kimmel & Sethian 1998: a planar front through the two known vertices. First order: near a
-  /// point source the front's curvature makes it overestimate by ~h log(r/h) (measured on a
-  /// plane: about 1.4 edge lengths at 160 edge lengths from the source).
+  /// point source the front's curvature makes it overestimate by ~h log(r/h). Measured (tests):
+  /// max relative error 5.3 % on a plane grid, 5.6 % on an icosphere at >= 0.2 from the source
+  /// (mean 0.8-0.9 %), about 1.4 edge lengths absolute at 160 edge lengths from the source.
   kPlanar,
   /// A circular front: the point S with |S - X| = d_X, |S - Y| = d_Y is taken as the (unfolded)
-  /// source and d_C = |S - C| (Novotni & Klein 2002). Each vertex remembers which source's
-  /// front reached it; the update is used only when X and Y share it (and subtracts that
-  /// source's initial distance). Exact on a plane for a point source, far
-  /// more accurate near sources on curved meshes, where the disk descriptors live (radii of 1-2
-  /// edge lengths); where S does not exist or lies outside the corner it falls back to the planar
-  /// update, then to the edge updates. Same marching order, upwind and causality rules as kPlanar.
+  /// source and d_C = |S - C| (Novotni & Klein 2002, "Computing geodesic distances on triangular
+  /// meshes"). Each vertex remembers which source's front reached it; the update is used only
+  /// when X and Y share it (and subtracts that source's initial distance). Exact on a plane for
+  /// a point source (any triangulation), and far more accurate near sources on curved meshes,
+  /// where the 1-2 cm disk descriptors live: measured max relative error 0.74 % on a jittered
+  /// plane, 0.71 % on an icosphere, 0.56 % on an obtuse UV sphere (mean 0.003-0.13 %). Where S
+  /// does not exist or lies outside the corner it falls back to the planar update, then to the
+  /// edge updates; marching order, upwind and causality rules are those of kPlanar.
   kPointSource,
 };
 
@@ -68,10 +71,11 @@ struct FastMarchingStats {
 /// truncated march costs O(k log k) for k reached vertices, independent of the mesh size, and
 /// allocates nothing once the buffers have grown.
 ///
-/// Update rule (Kimmel & Sethian 1998, §3): a vertex C is updated from each face corner (C; A,
-/// B) whose A and B are both accepted by the planar front through (A, d_A), (B, d_B) with unit
-/// speed, accepted only when the front comes from inside the triangle (upwind condition) and
-/// d_C >= max(d_A, d_B); otherwise by the edge updates d_A + |AC|, d_B + |BC| (Dijkstra).
+/// Update rule (Kimmel & Sethian 1998, §3): vertices are accepted in increasing distance from a
+/// binary heap; when X is accepted, every corner (C; X, Y) of a face at a vertex C not yet
+/// accepted updates C by the edge d_X + |XC| (Dijkstra) and, if Y is accepted too, by the front
+/// through (X, d_X) and (Y, d_Y) with unit speed (FrontModel), kept only when the front comes
+/// from inside the corner (upwind condition) and d_C >= max(d_X, d_Y) (causality).
 ///
 /// Obtuse triangles (choice: unfolding, KS98 §4): for a corner C with an angle > 90 degrees the
 /// planar update is not monotone, so the corner is split at precomputation. The triangles across
@@ -136,14 +140,14 @@ class FastMarching {
 
  private:
   /// One way a vertex C is updated when vertex X is accepted: by the edge (d_X + len) and, if
-  /// the other corner vertex Y is accepted too, by the planar front through X and Y. q_* is the
-  /// inverse Gram matrix of (X - C, Y - C) (X first), zero for a degenerate corner.
+  /// the other corner vertex Y (-1 for a degenerate corner) is accepted too, by the front
+  /// through X and Y. The corner is stored in X's frame: C at the origin, X at (len, 0), Y at
+  /// (yx, yy) with yy > 0, and l = |XY|. Single precision (lengths relative to the corner, so
+  /// ~1e-7 of an edge) keeps a stencil at 24 bytes: marching is bound by memory traffic.
   struct Stencil {
     int c;
     int y;
-    double qxx, qxy, qyy;
-    double len;     // |X - C|
-    double yx, yy;  // Y in the corner's frame: C at the origin, X at (len, 0), yy > 0
+    float len, yx, yy, l;
   };
   struct Geometry {
     int num_vertices = 0;
