@@ -65,10 +65,10 @@ L["crotch"] = argmin(crotch, key=lambda i: V[i][1])
 
 for side, sgn in (("l", 1), ("r", -1)):
     S = side.upper()
-    # acromion: the top of the shoulder, above the shoulder joint (head of upperarm01): the
-    # highest vertex within 1.2 dm horizontally of the joint, lateral of the joint's medial side.
+    # acromion: the lateral tip of the shoulder, on top of the shoulder joint (head of
+    # upperarm01): the highest vertex in a 3 cm wide band centred 1 cm lateral of the joint.
     j = head(f"upperarm01.{S}")
-    cand = [i for i in on_body if math.hypot(V[i][0] - j[0], V[i][2] - j[2]) < 0.6 and sgn * V[i][0] > sgn * j[0] - 0.3]
+    cand = [i for i in on_body if abs(V[i][0] - (j[0] + sgn * 0.1)) < 0.15 and abs(V[i][2] - j[2]) < 0.6]
     L[f"acromion_{side}"] = argmax(cand, key=lambda i: V[i][1])
     # elbow (olecranon): the most posterior vertex (−z) within 0.7 dm of the elbow joint.
     e = head(f"lowerarm01.{S}")
