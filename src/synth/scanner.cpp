@@ -217,12 +217,15 @@ bool point_query_callback(RTCPointQueryFunctionArguments* args) {
       closest_on_triangle(d->p, V.row(F(f, 0)).transpose(), V.row(F(f, 1)).transpose(),
                           V.row(F(f, 2)).transpose(), feature);
   const double dist = (q - d->p).norm();
-  if (dist < d->best) {
-    d->best = dist;
+  // Ties (the closest point on an edge or vertex shared by several faces) go to the smallest
+  // face index, and the query radius is never shrunk below a tie, so the answer does not depend
+  // on the BVH's traversal order (deterministic across runs and thread counts).
+  if (dist < d->best - 1e-12 || (dist <= d->best + 1e-12 && f < d->face)) {
+    d->best = std::min(dist, d->best);
     d->closest = q;
     d->face = f;
     d->feature = feature;
-    args->query->radius = static_cast<float>(dist);
+    args->query->radius = static_cast<float>(dist * (1 + 1e-5) + 1e-7);
     return true;
   }
   return false;
@@ -611,21 +614,10 @@ Eigen::VectorXd signed_distances(const Vertices& points, const Mesh& surface) {
   check_mesh(surface, "signed_distances: surface");
   if (surface.F.rows() == 0) throw InvalidInput("signed_distances: surface has no faces");
   EmbreeScene es({&surface});
-  const Normals fn = face_normals(surface.V, surface.F);
-  // Angle-weighted pseudo-normals of vertices and edges (Bærentzen & Aanæs 2005): the sign of
-  // (p − q)·n at the closest point q is then correct also when q is on an edge or a vertex.
-  Normals vn = Normals::Zero(surface.V.rows(), 3);
-  std::map<std::pair<int, int>, Eigen::Vector3d> en;
-  for (Eigen::Index f = 0; f < surface.F.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const int a = surface.F(f, k), b = surface.F(f, (k + 1) % 3), c = surface.F(f, (k + 2) % 3);
-      const Eigen::Vector3d e1 = (surface.V.row(b) - surface.V.row(a)).normalized();
-      const Eigen::Vector3d e2 = (surface.V.row(c) - surface.V.row(a)).normalized();
-      const double angle = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
-      vn.row(a) += angle * fn.row(f);
-      en[{std::min(a, b), std::max(a, b)}] += fn.row(f).transpose();
-    }
-  }
+  // Side test with the normal interpolated (barycentrically) from the vertex normals at the
+  // closest point: it is the same whichever of several equally close faces the query returns
+  // (a shared vertex or edge), so the sign is deterministic and continuous over the surface.
+  const Normals vn = surface.has_normals() ? surface.N : vertex_normals(surface.V, surface.F);
   Eigen::VectorXd out(points.rows());
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
@@ -641,26 +633,42 @@ Eigen::VectorXd signed_distances(const Vertices& points, const Mesh& surface) {
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
     rtcPointQuery(es.scene, &q, &ctx, point_query_callback, &d);
-    Eigen::Vector3d n;
     const auto& F = surface.F;
     const int f = d.face;
-    switch (d.feature) {
-      case 0:
-        n = fn.row(f).transpose();
-        break;
-      case 1:
-      case 2:
-      case 3:
-        n = vn.row(F(f, d.feature - 1)).transpose();
-        break;
-      default: {
-        const int a = F(f, d.feature - 4), b = F(f, (d.feature - 3) % 3);
-        n = en.at({std::min(a, b), std::max(a, b)});
-      }
+    const Eigen::Vector3d A = surface.V.row(F(f, 0)), B = surface.V.row(F(f, 1)),
+                          C = surface.V.row(F(f, 2));
+    const Eigen::Vector3d cr = (B - A).cross(C - A);
+    const double area2 = cr.squaredNorm();
+    Eigen::Vector3d n = cr;
+    if (area2 > 0) {
+      const double wa = (C - B).cross(d.closest - B).dot(cr) / area2;
+      const double wb = (A - C).cross(d.closest - C).dot(cr) / area2;
+      n = wa * vn.row(F(f, 0)).transpose() + wb * vn.row(F(f, 1)).transpose() +
+          (1 - wa - wb) * vn.row(F(f, 2)).transpose();
     }
     out(i) = (d.p - d.closest).dot(n) >= 0 ? d.best : -d.best;
   }
   return out;
+}
+
+std::vector<char> visible_points(const Vertices& points, const std::vector<DepthMap>& maps,
+                                 double tolerance) {
+  std::vector<CameraFrame> frames;
+  for (const DepthMap& dm : maps) frames.emplace_back(dm.camera);
+  std::vector<char> seen(static_cast<std::size_t>(points.rows()), 0);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d x = points.row(i).transpose();
+    for (std::size_t m = 0; m < maps.size() && !seen[static_cast<std::size_t>(i)]; ++m) {
+      int px = 0, py = 0;
+      double z = 0;
+      if (!frames[m].project(x, px, py, z)) continue;
+      const float d = maps[m].depth[static_cast<std::size_t>(py) * frames[m].width + px];
+      if (std::isfinite(d) && std::abs(static_cast<double>(d) - z) <= tolerance)
+        seen[static_cast<std::size_t>(i)] = 1;
+    }
+  }
+  return seen;
 }
 
 double fraction_inside(const Vertices& points, const Mesh& surface, double tolerance) {

@@ -8,8 +8,10 @@
 #include <iostream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/io/mesh_io.h"
 #include "bodyshape/mesh/primitives.h"
 #include "bodyshape/mesh/topology.h"
+#include "test_util.h"
 
 namespace bodyshape {
 namespace {
@@ -287,6 +289,49 @@ TEST(Scanner, RejectsBadOptions) {
   Mesh broken = s;
   broken.F(0, 0) = 100000;
   EXPECT_THROW(scan({broken}), InvalidInput);
+}
+
+// The MakeHuman base body (group "body" of base.obj, decimetres → metres), bare.
+Mesh makehuman_body() {
+  const ObjData obj = read_obj(testing::makehuman_dir() / "base" / "base.obj", {.scale = 0.1});
+  int body = -1;
+  for (std::size_t g = 0; g < obj.group_names.size(); ++g)
+    if (obj.group_names[g] == "body") body = static_cast<int>(g);
+  if (body < 0) throw Error("base.obj has no group 'body'");
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < obj.face_group.size(); ++f)
+    if (obj.face_group(f) == body) keep.push_back(static_cast<int>(f));
+  return submesh(obj.mesh, keep);
+}
+
+TEST(Scanner, BareMakeHumanBodyScanLiesOnTheBody) {
+  // Issue 3: the scan of the bare body lies within 5 mm of the body surface for 95 % of its
+  // vertices; the body vertices a camera sees lie inside or on the scan.
+  const Mesh body = makehuman_body();
+  ScannerOptions o;
+  const BoundingBox box = bounding_box(body.V);
+  const auto cams = scanner_cameras(box, o);
+  const auto maps = render_depth_maps({body}, cams, o);
+  ScanResult r;
+  r.scan = fuse_depth_maps(maps, o, &r);
+  std::cout << r.summary() << "\n";
+  const Eigen::ArrayXd d = signed_distances(r.scan.V, body).array().abs();
+  const double within = static_cast<double>((d <= 0.005).count()) / static_cast<double>(d.size());
+  const std::vector<char> seen = visible_points(body.V, maps, 0.002);
+  Vertices seen_v(std::count(seen.begin(), seen.end(), 1), 3);
+  for (Eigen::Index i = 0, k = 0; i < body.V.rows(); ++i)
+    if (seen[static_cast<std::size_t>(i)]) seen_v.row(k++) = body.V.row(i);
+  const double inside = fraction_inside(seen_v, r.scan, 0.5 * kVoxel);
+  int loops = static_cast<int>(boundary_loops(r.scan.F).size());
+  std::cout << "bare body: " << within * 100 << " % of scan vertices within 5 mm (max "
+            << d.maxCoeff() * 1e3 << " mm, mean " << d.mean() * 1e3 << " mm); " << seen_v.rows()
+            << "/" << body.V.rows() << " body vertices seen, " << inside * 100
+            << " % of them inside or on the scan; " << loops << " boundary loops\n";
+  EXPECT_GE(within, 0.95);
+  EXPECT_GE(inside, 0.99);
+  EXPECT_GT(seen_v.rows(), body.V.rows() / 2);
+  EXPECT_EQ(r.components_kept, 1);
+  EXPECT_GE(loops, 1);  // unseen regions (soles at least) are holes
 }
 
 }  // namespace

@@ -128,11 +128,17 @@ ScanResult scan(const std::vector<Mesh>& meshes, const ScannerOptions& options =
 // --- Checks shared with the synthetic-data tests (issue 3) ---
 
 /// Per point, the distance to the closest point of `surface` (m), signed by the side: positive
-/// where the point lies on the side the surface's face normal points to (outside), negative
-/// behind it. The sign uses the angle-weighted pseudo-normal at the closest feature (Bærentzen &
-/// Aanæs 2005), so it is exact for closed consistently oriented meshes and locally meaningful
-/// for open scans. `surface` needs faces; Embree point queries (BVH), OpenMP over points.
+/// where the point lies on the side the surface's normal points to (outside), negative behind
+/// it. The side uses the vertex normals (surface.N, or area-weighted ones) interpolated at the
+/// closest point, which is independent of which equally close face is found (deterministic)
+/// and meaningful for open scans. Embree point queries (BVH), OpenMP over points.
 Eigen::VectorXd signed_distances(const Vertices& points, const Mesh& surface);
+
+/// Per point, whether some depth map sees it: the point projects into the image and the depth
+/// there is within `tolerance` (m) of the point's own z-depth (not occluded, not a hole of the
+/// sensor). E.g. the body vertices "that a camera sees" under clothes of a given thickness.
+std::vector<char> visible_points(const Vertices& points, const std::vector<DepthMap>& maps,
+                                 double tolerance);
 
 /// Fraction of `points` that lie inside or on `surface`: signed distance ≤ `tolerance` (m).
 /// E.g. body vertices against the scan of the dressed body ("body inside the scan").
