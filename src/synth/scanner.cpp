@@ -262,10 +262,6 @@ std::vector<Camera> scanner_cameras(const BoundingBox& box, const ScannerOptions
                          std::to_string(options.camera_distance) +
                          " m) must exceed the subject's bounding-ball radius (" +
                          std::to_string(radius) + " m) by 5 %");
-    // Field of view: the bounding ball exactly fills the image (half-angle asin(R/D)), plus 2 %.
-    const double half = std::asin(std::min(1.0, 1.02 * radius / options.camera_distance));
-    const double extent = 2.0 * options.camera_distance * std::tan(half);  // at the centre, m
-    const int pixels = std::max(16, static_cast<int>(std::ceil(extent / options.pixel_size)));
     for (std::size_t r = 0; r < options.ring_elevations.size(); ++r) {
       const double el = options.ring_elevations[r];
       if (!(std::abs(el) < 0.5 * M_PI - 1e-3))
@@ -279,8 +275,29 @@ std::vector<Camera> scanner_cameras(const BoundingBox& box, const ScannerOptions
                                                     std::cos(el) * std::cos(az));
         cam.target = centre;
         cam.up = Eigen::Vector3d::UnitY();
-        cam.vertical_fov = 2.0 * half;
-        cam.width = cam.height = pixels;
+        // Frame the image tightly on the projected bounding box (+2 %): a standing subject is
+        // tall and narrow, so a square image around the bounding ball would waste most rays
+        // and most of the depth maps' memory. Pixels are square, pixel_size at the centre.
+        cam.vertical_fov = 1.0;
+        cam.width = cam.height = 1;
+        const CameraFrame fr(cam);
+        double tu = 0, tv = 0;
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d corner((c & 1) ? box.max.x() : box.min.x(),
+                                       (c & 2) ? box.max.y() : box.min.y(),
+                                       (c & 4) ? box.max.z() : box.min.z());
+          const Eigen::Vector3d d = corner - fr.c;
+          const double z = d.dot(fr.fwd);
+          tu = std::max(tu, std::abs(d.dot(fr.right)) / z);
+          tv = std::max(tv, std::abs(d.dot(fr.up)) / z);
+        }
+        tu = std::max(1.02 * tu, 1e-3);
+        tv = std::max(1.02 * tv, 1e-3);
+        const double D = options.camera_distance;
+        cam.height = std::max(16, static_cast<int>(std::ceil(2.0 * D * tv / options.pixel_size)));
+        cam.width = std::max(16, static_cast<int>(std::ceil(2.0 * D * tu / options.pixel_size)));
+        // Square pixels: the vertical field of view follows from the rounded image height.
+        cam.vertical_fov = 2.0 * std::atan(0.5 * cam.height * options.pixel_size / D);
         cams.push_back(cam);
       }
     }

@@ -56,9 +56,9 @@ struct ScannerOptions {
   /// Distance of every ring camera from the bounding-box centre, m (a turntable scanner at
   /// about 2.5 m). Must exceed the bounding-ball radius.
   double camera_distance = 2.5;
-  /// Pixel footprint at the distance of the box centre, m. The field of view is chosen so the
-  /// bounding ball fills the image; resolution = 2·radius / pixel_size pixels. Default: half the
-  /// default voxel size, so every surface voxel receives several rays.
+  /// Pixel footprint at the distance of the box centre, m (square pixels). Each ring camera's
+  /// image is framed on the projected bounding box (+2 %), so its size in pixels follows from
+  /// this. Default: half the default voxel size, so every surface voxel receives several rays.
   double pixel_size = 0.0025;
   /// Additional cameras (used as given, e.g. looking from the top or from below).
   std::vector<Camera> extra_cameras;
