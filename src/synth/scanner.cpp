@@ -45,6 +45,7 @@ double seconds_since(Clock::time_point t0) {
 struct EmbreeScene {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
+  std::vector<const Mesh*> by_geom_id;  // rtcAttachGeometry numbers geometries 0, 1, ...
 
   explicit EmbreeScene(const std::vector<const Mesh*>& meshes) {
     device = rtcNewDevice(nullptr);
@@ -68,7 +69,9 @@ struct EmbreeScene {
       for (Eigen::Index f = 0; f < m->F.rows(); ++f)
         for (int k = 0; k < 3; ++k) ib[3 * f + k] = static_cast<unsigned>(m->F(f, k));
       rtcCommitGeometry(geom);
-      rtcAttachGeometry(scene, geom);
+      const unsigned id = rtcAttachGeometry(scene, geom);
+      by_geom_id.resize(std::max<std::size_t>(by_geom_id.size(), id + 1), nullptr);
+      by_geom_id[id] = m;
       rtcReleaseGeometry(geom);
     }
     rtcCommitScene(scene);
@@ -361,7 +364,17 @@ std::vector<DepthMap> render_depth_maps(const std::vector<Mesh>& meshes,
         ng /= len;
         const Eigen::Vector3d u = dir.normalized();
         double c = ng.dot(u);
-        if (c > 0) ng = -ng;  // face the camera (meshes may be open or inconsistently oriented)
+        if (options.drop_back_face_hits) {
+          // The mesh's own orientation (counter-clockwise = outside), not Embree's Ng
+          // convention: a hit on a triangle's back is the inside of an open garment.
+          const Mesh& hm = *es.by_geom_id[rh.hit.geomID];
+          const auto tri = hm.F.row(rh.hit.primID);
+          const Eigen::Vector3d own = (hm.V.row(tri(1)) - hm.V.row(tri(0)))
+                                          .cross(hm.V.row(tri(2)) - hm.V.row(tri(0)))
+                                          .transpose();
+          if (own.dot(dir) > 0) continue;  // the return is discarded; the sheet still occludes
+        }
+        if (c > 0) ng = -ng;  // face the camera
         c = std::abs(c);
         if (c < min_cos) continue;  // grazing return lost
         const std::size_t idx = static_cast<std::size_t>(y) * cam.width + x;

@@ -229,6 +229,58 @@ TEST(Scanner, InnerBodyLiesInsideTheScanOfItsClothing) {
   EXPECT_EQ(covered_inside, covered);  // the scan follows the belt, not the body, there
 }
 
+TEST(Scanner, SingleSheetGarmentIsScannedAsOneSurface) {
+  // Clothes are open single sheets (zero thickness), seen from outside and, through their
+  // openings, from inside. A sphere wearing an open tube (a cylinder without caps).
+  Mesh body = icosphere(0.3, 4);
+  Mesh tube = cylinder(0.33, 0.33, 0.3, 128, 8);
+  tube.V.col(1).array() -= 0.15;
+  std::vector<int> side;
+  for (Eigen::Index f = 0; f < tube.F.rows(); ++f) {
+    bool cap = false;
+    for (int k = 0; k < 3; ++k)
+      cap |= std::hypot(tube.V(tube.F(f, k), 0), tube.V(tube.F(f, k), 2)) < 0.3;
+    if (!cap) side.push_back(static_cast<int>(f));
+  }
+  tube = submesh(tube, side);
+  ASSERT_EQ(boundary_loops(tube.F).size(), 2u);
+  const std::vector<Mesh> meshes = {body, tube};
+  ScannerOptions o;
+  const auto maps = render_depth_maps(meshes, scanner_cameras(bounding_box(body.V), o), o);
+  ScanResult r;
+  r.scan = fuse_depth_maps(maps, o, &r);
+  std::cout << r.summary() << "\n";
+  // Every scan vertex is on the body or on the sheet (either side of it).
+  const Eigen::ArrayXd db = signed_distances(r.scan.V, body).array().abs();
+  const Eigen::ArrayXd dt = signed_distances(r.scan.V, tube).array().abs();
+  const Eigen::ArrayXd d = db.min(dt);
+  // The body vertices a camera sees (above and below the tube) are inside or on the scan.
+  const std::vector<char> seen = visible_points(body.V, maps, 0.002);
+  Vertices seen_v(std::count(seen.begin(), seen.end(), 1), 3);
+  for (Eigen::Index i = 0, k = 0; i < body.V.rows(); ++i)
+    if (seen[static_cast<std::size_t>(i)]) seen_v.row(k++) = body.V.row(i);
+  const double inside = fraction_inside(seen_v, r.scan, 0.5 * kVoxel);
+  std::cout << "sheet: max distance of a scan vertex to body or sheet " << d.maxCoeff() * 1e3
+            << " mm, mean " << d.mean() * 1e3 << " mm; " << seen_v.rows() << "/" << body.V.rows()
+            << " body vertices seen, fraction inside the scan " << inside << "\n";
+  EXPECT_LE(d.maxCoeff(), 0.25 * kVoxel);
+  // Measured 98.7 %: the misses are seen body vertices at the edge of the tube's shadow, where
+  // the masked extraction stops a voxel short and the side of the open rim is undefined.
+  EXPECT_GE(inside, 0.98);
+  // Body top, body bottom, tube: three surfaces (the tube hides the body's middle).
+  EXPECT_EQ(r.components_kept, 3);
+  // With the inside of the sheet fused too, the scan gets a second, inward-facing wall.
+  o.drop_back_face_hits = false;
+  const Mesh both =
+      fuse_depth_maps(render_depth_maps(meshes, scanner_cameras(bounding_box(body.V), o), o), o);
+  const Eigen::ArrayXd d2 = signed_distances(both.V, body)
+                                .array()
+                                .abs()
+                                .min(signed_distances(both.V, tube).array().abs());
+  std::cout << "sheet, both sides fused: max distance " << d2.maxCoeff() * 1e3 << " mm\n";
+  EXPECT_GT(d2.maxCoeff(), d.maxCoeff());
+}
+
 TEST(Scanner, TinyComponentsAreDropped) {
   Mesh big = icosphere(0.3, 4), speck = icosphere(0.008, 2);
   speck.V.rowwise() += Eigen::RowVector3d(0.6, 0, 0);

@@ -69,6 +69,12 @@ struct ScannerOptions {
   /// Hits whose surface normal makes more than this angle with the ray are dropped (a depth
   /// sensor loses grazing returns), radians. Default 80°.
   double max_incidence_angle = 1.3962634015954636;
+  /// Drop hits on the back of a triangle (its vertices clockwise seen from the camera): the
+  /// camera looks at the inside of an open, single-sheet garment through an opening (neck,
+  /// sleeve, hem). A TSDF cannot hold both sides of a sheet thinner than a voxel: fusing both
+  /// gives a double-walled scan whose inner wall faces the body. The sheet still occludes what
+  /// lies behind it. Needs outward-oriented input meshes (body, clothes, shoes all are).
+  bool drop_back_face_hits = true;
 
   // --- Fusion (fuse_depth_maps) ---
   double voxel_size = 0.005;  ///< TSDF voxel edge, m (the scan's resolution; default 5 mm)
