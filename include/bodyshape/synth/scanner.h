@@ -101,10 +101,10 @@ struct ScanResult {
   std::size_t num_rays = 0;
   std::size_t num_hits = 0;           ///< accepted hits over all depth maps
   std::size_t active_voxels = 0;      ///< observed TSDF voxels (narrow band)
-  std::size_t grid_memory_bytes = 0;  ///< memory of the two sparse grids (TSDF + weight)
+  std::size_t grid_memory_bytes = 0;  ///< memory of the sparse TSDF grid (OpenVDB memUsage)
   int components_kept = 0;
   int components_dropped = 0;
-  double raycast_seconds = 0;
+  double raycast_seconds = 0;     ///< set by scan() (fuse_depth_maps leaves it alone)
   double fusion_seconds = 0;      ///< TSDF integration
   double extraction_seconds = 0;  ///< mesh extraction, masking, normals, component filtering
   std::string summary() const;    ///< one line: cameras, rays, voxels, faces, timings
@@ -121,10 +121,12 @@ std::vector<DepthMap> render_depth_maps(const std::vector<Mesh>& meshes,
                                         const ScannerOptions& options);
 
 /// Fuse depth maps into one triangle mesh: point-to-plane projective TSDF with weight cos θ
-/// (θ the incidence angle), weighted running average over the maps (Curless & Levoy 1996),
-/// then zero-level-set extraction (OpenVDB volumeToMesh) keeping only polygons whose cells have
-/// all eight voxels observed, outward normals from the TSDF gradient, small components dropped.
-/// `result` (optional) receives the statistics (its `scan` is left untouched).
+/// (θ the incidence angle; ramped to 0 over `behind_truncation` behind the surface), weighted
+/// running average over the maps (Curless & Levoy 1996), on the narrow band (the voxels within
+/// `truncation` of some hit; sparse, memory ∝ surface area), then zero-level-set extraction
+/// (OpenVDB volumeToMesh) keeping only polygons whose cells have all eight voxels observed, outward
+/// normals from the TSDF gradient, small components dropped. `result` (optional) receives the
+/// statistics (its `scan` is left untouched).
 Mesh fuse_depth_maps(const std::vector<DepthMap>& maps, const ScannerOptions& options,
                      ScanResult* result = nullptr);
 
