@@ -74,6 +74,50 @@ Faces live_faces(const Faces& F, const std::vector<char>& removed) {
   return out;
 }
 
+// Number of boundary loops, counted as the connected components of the graph of boundary edges
+// (edges used by one face), which equals boundary_loops(F).size() for the manifold boundaries
+// add_noise creates (holes stay clear of each other and of existing boundaries). Sorting
+// instead of boundary_loops' std::map: add_noise counts once per candidate hole, on scans of
+// ~10^5 faces.
+std::size_t count_boundary_loops(const Faces& F, Eigen::Index nv,
+                                 std::vector<char>* on_boundary = nullptr) {
+  std::vector<std::pair<int, int>> e;
+  e.reserve(static_cast<std::size_t>(3 * F.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      e.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  std::sort(e.begin(), e.end());
+  std::vector<int> parent(static_cast<std::size_t>(nv), -1);  // -1: not on a boundary
+  auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      parent[static_cast<std::size_t>(x)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+      x = parent[static_cast<std::size_t>(x)];
+    }
+    return x;
+  };
+  std::size_t vertices = 0, unions = 0;
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i;
+    while (j < e.size() && e[j] == e[i]) ++j;
+    if (j - i == 1) {
+      for (int v : {e[i].first, e[i].second})
+        if (parent[static_cast<std::size_t>(v)] < 0)
+          parent[static_cast<std::size_t>(v)] = v, ++vertices;
+      const int ra = find(e[i].first), rb = find(e[i].second);
+      if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb), ++unions;
+    }
+    i = j;
+  }
+  if (on_boundary) {
+    on_boundary->assign(static_cast<std::size_t>(nv), 0);
+    for (std::size_t v = 0; v < parent.size(); ++v) (*on_boundary)[v] = parent[v] >= 0;
+  }
+  return vertices - unions;
+}
+
 // Number of connected components among vertices that have faces.
 int surface_components(const Faces& F, Eigen::Index nv) {
   const Eigen::VectorXi label = connected_components(F, nv);
@@ -166,16 +210,15 @@ NoiseResult add_noise(const Mesh& mesh, const NoiseOptions& options) {
     const double margin = radius + 2.0 * res.mean_edge_length;
     const std::vector<std::vector<int>> vf = vertex_faces(mesh.F, mesh.V.rows());
     Faces cur = mesh.F;
-    std::size_t loops = boundary_loops(cur).size();
+    std::size_t loops = count_boundary_loops(cur, mesh.V.rows());
     const int comps = surface_components(cur, mesh.V.rows());
     std::uniform_int_distribution<Eigen::Index> pick(0, mesh.V.rows() - 1);
     const int max_attempts = 10 * options.holes + 50;
     int attempts = 0;
     // Neighbours and boundary flags of the current surface, refreshed after each accepted hole.
     std::vector<std::vector<int>> nbrs_all = vertex_neighbors(cur, mesh.V.rows());
-    std::vector<char> on_boundary(static_cast<std::size_t>(mesh.V.rows()), 0);
-    for (const auto& loop : boundary_loops(cur))
-      for (int v : loop) on_boundary[static_cast<std::size_t>(v)] = 1;
+    std::vector<char> on_boundary;
+    count_boundary_loops(cur, mesh.V.rows(), &on_boundary);
     while (res.holes_made < options.holes && attempts < max_attempts) {
       ++attempts;
       const int seed = static_cast<int>(pick(rng));
@@ -194,15 +237,13 @@ NoiseResult add_noise(const Mesh& mesh, const NoiseOptions& options) {
       }
       const Faces next = live_faces(mesh.F, trial);
       if (next.rows() == 0) continue;
-      const std::size_t next_loops = boundary_loops(next).size();
+      const std::size_t next_loops = count_boundary_loops(next, mesh.V.rows());
       if (next_loops != loops + 1 || surface_components(next, mesh.V.rows()) != comps) continue;
       removed = std::move(trial);
       cur = next;
       loops = next_loops;
       nbrs_all = vertex_neighbors(cur, mesh.V.rows());
-      std::fill(on_boundary.begin(), on_boundary.end(), 0);
-      for (const auto& loop : boundary_loops(cur))
-        for (int v : loop) on_boundary[static_cast<std::size_t>(v)] = 1;
+      count_boundary_loops(cur, mesh.V.rows(), &on_boundary);
       res.faces_removed += nrem;
       ++res.holes_made;
     }
