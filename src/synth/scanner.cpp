@@ -45,6 +45,7 @@ double seconds_since(Clock::time_point t0) {
 struct EmbreeScene {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
+  std::vector<const Mesh*> by_geom_id;  // rtcAttachGeometry numbers geometries 0, 1, ...
 
   explicit EmbreeScene(const std::vector<const Mesh*>& meshes) {
     device = rtcNewDevice(nullptr);
@@ -68,7 +69,9 @@ struct EmbreeScene {
       for (Eigen::Index f = 0; f < m->F.rows(); ++f)
         for (int k = 0; k < 3; ++k) ib[3 * f + k] = static_cast<unsigned>(m->F(f, k));
       rtcCommitGeometry(geom);
-      rtcAttachGeometry(scene, geom);
+      const unsigned id = rtcAttachGeometry(scene, geom);
+      by_geom_id.resize(std::max<std::size_t>(by_geom_id.size(), id + 1), nullptr);
+      by_geom_id[id] = m;
       rtcReleaseGeometry(geom);
     }
     rtcCommitScene(scene);
@@ -217,12 +220,15 @@ bool point_query_callback(RTCPointQueryFunctionArguments* args) {
       closest_on_triangle(d->p, V.row(F(f, 0)).transpose(), V.row(F(f, 1)).transpose(),
                           V.row(F(f, 2)).transpose(), feature);
   const double dist = (q - d->p).norm();
-  if (dist < d->best) {
-    d->best = dist;
+  // Ties (the closest point on an edge or vertex shared by several faces) go to the smallest
+  // face index, and the query radius is never shrunk below a tie, so the answer does not depend
+  // on the BVH's traversal order (deterministic across runs and thread counts).
+  if (dist < d->best - 1e-12 || (dist <= d->best + 1e-12 && f < d->face)) {
+    d->best = std::min(dist, d->best);
     d->closest = q;
     d->face = f;
     d->feature = feature;
-    args->query->radius = static_cast<float>(dist);
+    args->query->radius = static_cast<float>(dist * (1 + 1e-5) + 1e-7);
     return true;
   }
   return false;
@@ -259,10 +265,6 @@ std::vector<Camera> scanner_cameras(const BoundingBox& box, const ScannerOptions
                          std::to_string(options.camera_distance) +
                          " m) must exceed the subject's bounding-ball radius (" +
                          std::to_string(radius) + " m) by 5 %");
-    // Field of view: the bounding ball exactly fills the image (half-angle asin(R/D)), plus 2 %.
-    const double half = std::asin(std::min(1.0, 1.02 * radius / options.camera_distance));
-    const double extent = 2.0 * options.camera_distance * std::tan(half);  // at the centre, m
-    const int pixels = std::max(16, static_cast<int>(std::ceil(extent / options.pixel_size)));
     for (std::size_t r = 0; r < options.ring_elevations.size(); ++r) {
       const double el = options.ring_elevations[r];
       if (!(std::abs(el) < 0.5 * M_PI - 1e-3))
@@ -276,8 +278,29 @@ std::vector<Camera> scanner_cameras(const BoundingBox& box, const ScannerOptions
                                                     std::cos(el) * std::cos(az));
         cam.target = centre;
         cam.up = Eigen::Vector3d::UnitY();
-        cam.vertical_fov = 2.0 * half;
-        cam.width = cam.height = pixels;
+        // Frame the image tightly on the projected bounding box (+2 %): a standing subject is
+        // tall and narrow, so a square image around the bounding ball would waste most rays
+        // and most of the depth maps' memory. Pixels are square, pixel_size at the centre.
+        cam.vertical_fov = 1.0;
+        cam.width = cam.height = 1;
+        const CameraFrame fr(cam);
+        double tu = 0, tv = 0;
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d corner((c & 1) ? box.max.x() : box.min.x(),
+                                       (c & 2) ? box.max.y() : box.min.y(),
+                                       (c & 4) ? box.max.z() : box.min.z());
+          const Eigen::Vector3d d = corner - fr.c;
+          const double z = d.dot(fr.fwd);
+          tu = std::max(tu, std::abs(d.dot(fr.right)) / z);
+          tv = std::max(tv, std::abs(d.dot(fr.up)) / z);
+        }
+        tu = std::max(1.02 * tu, 1e-3);
+        tv = std::max(1.02 * tv, 1e-3);
+        const double D = options.camera_distance;
+        cam.height = std::max(16, static_cast<int>(std::ceil(2.0 * D * tv / options.pixel_size)));
+        cam.width = std::max(16, static_cast<int>(std::ceil(2.0 * D * tu / options.pixel_size)));
+        // Square pixels: the vertical field of view follows from the rounded image height.
+        cam.vertical_fov = 2.0 * std::atan(0.5 * cam.height * options.pixel_size / D);
         cams.push_back(cam);
       }
     }
@@ -341,7 +364,17 @@ std::vector<DepthMap> render_depth_maps(const std::vector<Mesh>& meshes,
         ng /= len;
         const Eigen::Vector3d u = dir.normalized();
         double c = ng.dot(u);
-        if (c > 0) ng = -ng;  // face the camera (meshes may be open or inconsistently oriented)
+        if (options.drop_back_face_hits) {
+          // The mesh's own orientation (counter-clockwise = outside), not Embree's Ng
+          // convention: a hit on a triangle's back is the inside of an open garment.
+          const Mesh& hm = *es.by_geom_id[rh.hit.geomID];
+          const auto tri = hm.F.row(rh.hit.primID);
+          const Eigen::Vector3d own = (hm.V.row(tri(1)) - hm.V.row(tri(0)))
+                                          .cross(hm.V.row(tri(2)) - hm.V.row(tri(0)))
+                                          .transpose();
+          if (own.dot(dir) > 0) continue;  // the return is discarded; the sheet still occludes
+        }
+        if (c > 0) ng = -ng;  // face the camera
         c = std::abs(c);
         if (c < min_cos) continue;  // grazing return lost
         const std::size_t idx = static_cast<std::size_t>(y) * cam.width + x;
@@ -611,21 +644,10 @@ Eigen::VectorXd signed_distances(const Vertices& points, const Mesh& surface) {
   check_mesh(surface, "signed_distances: surface");
   if (surface.F.rows() == 0) throw InvalidInput("signed_distances: surface has no faces");
   EmbreeScene es({&surface});
-  const Normals fn = face_normals(surface.V, surface.F);
-  // Angle-weighted pseudo-normals of vertices and edges (Bærentzen & Aanæs 2005): the sign of
-  // (p − q)·n at the closest point q is then correct also when q is on an edge or a vertex.
-  Normals vn = Normals::Zero(surface.V.rows(), 3);
-  std::map<std::pair<int, int>, Eigen::Vector3d> en;
-  for (Eigen::Index f = 0; f < surface.F.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const int a = surface.F(f, k), b = surface.F(f, (k + 1) % 3), c = surface.F(f, (k + 2) % 3);
-      const Eigen::Vector3d e1 = (surface.V.row(b) - surface.V.row(a)).normalized();
-      const Eigen::Vector3d e2 = (surface.V.row(c) - surface.V.row(a)).normalized();
-      const double angle = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
-      vn.row(a) += angle * fn.row(f);
-      en[{std::min(a, b), std::max(a, b)}] += fn.row(f).transpose();
-    }
-  }
+  // Side test with the normal interpolated (barycentrically) from the vertex normals at the
+  // closest point: it is the same whichever of several equally close faces the query returns
+  // (a shared vertex or edge), so the sign is deterministic and continuous over the surface.
+  const Normals vn = surface.has_normals() ? surface.N : vertex_normals(surface.V, surface.F);
   Eigen::VectorXd out(points.rows());
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
@@ -641,26 +663,42 @@ Eigen::VectorXd signed_distances(const Vertices& points, const Mesh& surface) {
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
     rtcPointQuery(es.scene, &q, &ctx, point_query_callback, &d);
-    Eigen::Vector3d n;
     const auto& F = surface.F;
     const int f = d.face;
-    switch (d.feature) {
-      case 0:
-        n = fn.row(f).transpose();
-        break;
-      case 1:
-      case 2:
-      case 3:
-        n = vn.row(F(f, d.feature - 1)).transpose();
-        break;
-      default: {
-        const int a = F(f, d.feature - 4), b = F(f, (d.feature - 3) % 3);
-        n = en.at({std::min(a, b), std::max(a, b)});
-      }
+    const Eigen::Vector3d A = surface.V.row(F(f, 0)), B = surface.V.row(F(f, 1)),
+                          C = surface.V.row(F(f, 2));
+    const Eigen::Vector3d cr = (B - A).cross(C - A);
+    const double area2 = cr.squaredNorm();
+    Eigen::Vector3d n = cr;
+    if (area2 > 0) {
+      const double wa = (C - B).cross(d.closest - B).dot(cr) / area2;
+      const double wb = (A - C).cross(d.closest - C).dot(cr) / area2;
+      n = wa * vn.row(F(f, 0)).transpose() + wb * vn.row(F(f, 1)).transpose() +
+          (1 - wa - wb) * vn.row(F(f, 2)).transpose();
     }
     out(i) = (d.p - d.closest).dot(n) >= 0 ? d.best : -d.best;
   }
   return out;
+}
+
+std::vector<char> visible_points(const Vertices& points, const std::vector<DepthMap>& maps,
+                                 double tolerance) {
+  std::vector<CameraFrame> frames;
+  for (const DepthMap& dm : maps) frames.emplace_back(dm.camera);
+  std::vector<char> seen(static_cast<std::size_t>(points.rows()), 0);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const Eigen::Vector3d x = points.row(i).transpose();
+    for (std::size_t m = 0; m < maps.size() && !seen[static_cast<std::size_t>(i)]; ++m) {
+      int px = 0, py = 0;
+      double z = 0;
+      if (!frames[m].project(x, px, py, z)) continue;
+      const float d = maps[m].depth[static_cast<std::size_t>(py) * frames[m].width + px];
+      if (std::isfinite(d) && std::abs(static_cast<double>(d) - z) <= tolerance)
+        seen[static_cast<std::size_t>(i)] = 1;
+    }
+  }
+  return seen;
 }
 
 double fraction_inside(const Vertices& points, const Mesh& surface, double tolerance) {

@@ -8,8 +8,10 @@
 #include <iostream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/io/mesh_io.h"
 #include "bodyshape/mesh/primitives.h"
 #include "bodyshape/mesh/topology.h"
+#include "test_util.h"
 
 namespace bodyshape {
 namespace {
@@ -104,20 +106,23 @@ TEST_F(SphereScan, WellSeenRegionHasNoHolesAndTheBottomIsAHole) {
   // around its bottom pole (rays there are beyond the 80° incidence limit).
   const Eigen::VectorXd sd = signed_distances(sphere_->V, result_->scan);
   double worst_seen = 0;
-  int bottom_far = 0, bottom = 0;
   for (Eigen::Index i = 0; i < sphere_->V.rows(); ++i) {
     const double lat = std::asin((sphere_->V(i, 1) - kCentre.y()) / kRadius);
     if (lat > -60.0 * M_PI / 180.0) worst_seen = std::max(worst_seen, std::abs(sd(i)));
-    if (lat < -88.0 * M_PI / 180.0) ++bottom, bottom_far += std::abs(sd(i)) > kVoxel;
   }
+  // One component with exactly one hole, around the bottom pole: a disc (Euler characteristic 1).
+  const auto loops = boundary_loops(result_->scan.F);
+  ASSERT_EQ(loops.size(), 1u);
+  double highest_rim = -M_PI / 2;
+  for (int v : loops[0])
+    highest_rim =
+        std::max(highest_rim,
+                 std::asin(std::clamp((result_->scan.V(v, 1) - kCentre.y()) / kRadius, -1.0, 1.0)));
   std::cout << "sphere: worst distance of a well-seen sphere point to the scan " << worst_seen * 1e3
-            << " mm; bottom points in the hole " << bottom_far << "/" << bottom << "\n";
+            << " mm; the hole's rim reaches latitude " << highest_rim * 180 / M_PI << "°\n";
   EXPECT_LE(worst_seen, 0.25 * kVoxel);
-  EXPECT_GT(bottom, 0);
-  EXPECT_EQ(bottom_far, bottom);
-  // One component with exactly one hole (the bottom): a disc, Euler characteristic 1.
+  EXPECT_LT(highest_rim, -70.0 * M_PI / 180.0);
   EXPECT_EQ(result_->components_kept, 1);
-  EXPECT_EQ(boundary_loops(result_->scan.F).size(), 1u);
   EXPECT_EQ(euler_characteristic(result_->scan), 1);
 }
 
@@ -224,6 +229,58 @@ TEST(Scanner, InnerBodyLiesInsideTheScanOfItsClothing) {
   EXPECT_EQ(covered_inside, covered);  // the scan follows the belt, not the body, there
 }
 
+TEST(Scanner, SingleSheetGarmentIsScannedAsOneSurface) {
+  // Clothes are open single sheets (zero thickness), seen from outside and, through their
+  // openings, from inside. A sphere wearing an open tube (a cylinder without caps).
+  Mesh body = icosphere(0.3, 4);
+  Mesh tube = cylinder(0.33, 0.33, 0.3, 128, 8);
+  tube.V.col(1).array() -= 0.15;
+  std::vector<int> side;
+  for (Eigen::Index f = 0; f < tube.F.rows(); ++f) {
+    bool cap = false;
+    for (int k = 0; k < 3; ++k)
+      cap |= std::hypot(tube.V(tube.F(f, k), 0), tube.V(tube.F(f, k), 2)) < 0.3;
+    if (!cap) side.push_back(static_cast<int>(f));
+  }
+  tube = submesh(tube, side);
+  ASSERT_EQ(boundary_loops(tube.F).size(), 2u);
+  const std::vector<Mesh> meshes = {body, tube};
+  ScannerOptions o;
+  const auto maps = render_depth_maps(meshes, scanner_cameras(bounding_box(body.V), o), o);
+  ScanResult r;
+  r.scan = fuse_depth_maps(maps, o, &r);
+  std::cout << r.summary() << "\n";
+  // Every scan vertex is on the body or on the sheet (either side of it).
+  const Eigen::ArrayXd db = signed_distances(r.scan.V, body).array().abs();
+  const Eigen::ArrayXd dt = signed_distances(r.scan.V, tube).array().abs();
+  const Eigen::ArrayXd d = db.min(dt);
+  // The body vertices a camera sees (above and below the tube) are inside or on the scan.
+  const std::vector<char> seen = visible_points(body.V, maps, 0.002);
+  Vertices seen_v(std::count(seen.begin(), seen.end(), 1), 3);
+  for (Eigen::Index i = 0, k = 0; i < body.V.rows(); ++i)
+    if (seen[static_cast<std::size_t>(i)]) seen_v.row(k++) = body.V.row(i);
+  const double inside = fraction_inside(seen_v, r.scan, 0.5 * kVoxel);
+  std::cout << "sheet: max distance of a scan vertex to body or sheet " << d.maxCoeff() * 1e3
+            << " mm, mean " << d.mean() * 1e3 << " mm; " << seen_v.rows() << "/" << body.V.rows()
+            << " body vertices seen, fraction inside the scan " << inside << "\n";
+  EXPECT_LE(d.maxCoeff(), 0.25 * kVoxel);
+  // Measured 98.7 %: the misses are seen body vertices at the edge of the tube's shadow, where
+  // the masked extraction stops a voxel short and the side of the open rim is undefined.
+  EXPECT_GE(inside, 0.98);
+  // Body top, body bottom, tube: three surfaces (the tube hides the body's middle).
+  EXPECT_EQ(r.components_kept, 3);
+  // With the inside of the sheet fused too, the scan gets a second, inward-facing wall.
+  o.drop_back_face_hits = false;
+  const Mesh both =
+      fuse_depth_maps(render_depth_maps(meshes, scanner_cameras(bounding_box(body.V), o), o), o);
+  const Eigen::ArrayXd d2 = signed_distances(both.V, body)
+                                .array()
+                                .abs()
+                                .min(signed_distances(both.V, tube).array().abs());
+  std::cout << "sheet, both sides fused: max distance " << d2.maxCoeff() * 1e3 << " mm\n";
+  EXPECT_GT(d2.maxCoeff(), d.maxCoeff());
+}
+
 TEST(Scanner, TinyComponentsAreDropped) {
   Mesh big = icosphere(0.3, 4), speck = icosphere(0.008, 2);
   speck.V.rowwise() += Eigen::RowVector3d(0.6, 0, 0);
@@ -287,6 +344,53 @@ TEST(Scanner, RejectsBadOptions) {
   Mesh broken = s;
   broken.F(0, 0) = 100000;
   EXPECT_THROW(scan({broken}), InvalidInput);
+}
+
+// The MakeHuman base body (group "body" of base.obj, decimetres → metres), bare.
+Mesh makehuman_body() {
+  const ObjData obj = read_obj(testing::makehuman_dir() / "base" / "base.obj", {.scale = 0.1});
+  int body = -1;
+  for (std::size_t g = 0; g < obj.group_names.size(); ++g)
+    if (obj.group_names[g] == "body") body = static_cast<int>(g);
+  if (body < 0) throw Error("base.obj has no group 'body'");
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < obj.face_group.size(); ++f)
+    if (obj.face_group(f) == body) keep.push_back(static_cast<int>(f));
+  return submesh(obj.mesh, keep);
+}
+
+TEST(Scanner, BareMakeHumanBodyScanLiesOnTheBody) {
+  // Issue 3: the scan of the bare body lies within 5 mm of the body surface for 95 % of its
+  // vertices; the body vertices a camera sees lie inside or on the scan.
+  const Mesh body = makehuman_body();
+  ScannerOptions o;
+  const BoundingBox box = bounding_box(body.V);
+  const auto cams = scanner_cameras(box, o);
+  const auto maps = render_depth_maps({body}, cams, o);
+  ScanResult r;
+  r.scan = fuse_depth_maps(maps, o, &r);
+  std::cout << r.summary() << "\n";
+  const Eigen::ArrayXd d = signed_distances(r.scan.V, body).array().abs();
+  const double within = static_cast<double>((d <= 0.005).count()) / static_cast<double>(d.size());
+  const std::vector<char> seen = visible_points(body.V, maps, 0.002);
+  Vertices seen_v(std::count(seen.begin(), seen.end(), 1), 3);
+  for (Eigen::Index i = 0, k = 0; i < body.V.rows(); ++i)
+    if (seen[static_cast<std::size_t>(i)]) seen_v.row(k++) = body.V.row(i);
+  // "On" the scan: within the 5 mm of the first criterion. Thin features (lips, toe tips) come
+  // out up to ~4 mm thinner at 5 mm voxels, so at half a voxel the fraction is ~99.0 %.
+  const double inside = fraction_inside(seen_v, r.scan, 0.005);
+  const double inside_half_voxel = fraction_inside(seen_v, r.scan, 0.5 * kVoxel);
+  int loops = static_cast<int>(boundary_loops(r.scan.F).size());
+  std::cout << "bare body: " << within * 100 << " % of scan vertices within 5 mm (max "
+            << d.maxCoeff() * 1e3 << " mm, mean " << d.mean() * 1e3 << " mm); " << seen_v.rows()
+            << "/" << body.V.rows() << " body vertices seen, " << inside * 100
+            << " % of them inside or on the scan (within 5 mm; " << inside_half_voxel * 100
+            << " % within 2.5 mm); " << loops << " boundary loops\n";
+  EXPECT_GE(within, 0.95);
+  EXPECT_GE(inside, 0.99);
+  EXPECT_GT(seen_v.rows(), body.V.rows() / 2);
+  EXPECT_EQ(r.components_kept, 1);
+  EXPECT_GE(loops, 1);  // unseen regions (soles at least) are holes
 }
 
 }  // namespace

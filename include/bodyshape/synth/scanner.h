@@ -56,9 +56,9 @@ struct ScannerOptions {
   /// Distance of every ring camera from the bounding-box centre, m (a turntable scanner at
   /// about 2.5 m). Must exceed the bounding-ball radius.
   double camera_distance = 2.5;
-  /// Pixel footprint at the distance of the box centre, m. The field of view is chosen so the
-  /// bounding ball fills the image; resolution = 2·radius / pixel_size pixels. Default: half the
-  /// default voxel size, so every surface voxel receives several rays.
+  /// Pixel footprint at the distance of the box centre, m (square pixels). Each ring camera's
+  /// image is framed on the projected bounding box (+2 %), so its size in pixels follows from
+  /// this. Default: half the default voxel size, so every surface voxel receives several rays.
   double pixel_size = 0.0025;
   /// Additional cameras (used as given, e.g. looking from the top or from below).
   std::vector<Camera> extra_cameras;
@@ -69,6 +69,12 @@ struct ScannerOptions {
   /// Hits whose surface normal makes more than this angle with the ray are dropped (a depth
   /// sensor loses grazing returns), radians. Default 80°.
   double max_incidence_angle = 1.3962634015954636;
+  /// Drop hits on the back of a triangle (its vertices clockwise seen from the camera): the
+  /// camera looks at the inside of an open, single-sheet garment through an opening (neck,
+  /// sleeve, hem). A TSDF cannot hold both sides of a sheet thinner than a voxel: fusing both
+  /// gives a double-walled scan whose inner wall faces the body. The sheet still occludes what
+  /// lies behind it. Needs outward-oriented input meshes (body, clothes, shoes all are).
+  bool drop_back_face_hits = true;
 
   // --- Fusion (fuse_depth_maps) ---
   double voxel_size = 0.005;  ///< TSDF voxel edge, m (the scan's resolution; default 5 mm)
@@ -95,10 +101,10 @@ struct ScanResult {
   std::size_t num_rays = 0;
   std::size_t num_hits = 0;           ///< accepted hits over all depth maps
   std::size_t active_voxels = 0;      ///< observed TSDF voxels (narrow band)
-  std::size_t grid_memory_bytes = 0;  ///< memory of the two sparse grids (TSDF + weight)
+  std::size_t grid_memory_bytes = 0;  ///< memory of the sparse TSDF grid (OpenVDB memUsage)
   int components_kept = 0;
   int components_dropped = 0;
-  double raycast_seconds = 0;
+  double raycast_seconds = 0;     ///< set by scan() (fuse_depth_maps leaves it alone)
   double fusion_seconds = 0;      ///< TSDF integration
   double extraction_seconds = 0;  ///< mesh extraction, masking, normals, component filtering
   std::string summary() const;    ///< one line: cameras, rays, voxels, faces, timings
@@ -115,10 +121,12 @@ std::vector<DepthMap> render_depth_maps(const std::vector<Mesh>& meshes,
                                         const ScannerOptions& options);
 
 /// Fuse depth maps into one triangle mesh: point-to-plane projective TSDF with weight cos θ
-/// (θ the incidence angle), weighted running average over the maps (Curless & Levoy 1996),
-/// then zero-level-set extraction (OpenVDB volumeToMesh) keeping only polygons whose cells have
-/// all eight voxels observed, outward normals from the TSDF gradient, small components dropped.
-/// `result` (optional) receives the statistics (its `scan` is left untouched).
+/// (θ the incidence angle; ramped to 0 over `behind_truncation` behind the surface), weighted
+/// running average over the maps (Curless & Levoy 1996), on the narrow band (the voxels within
+/// `truncation` of some hit; sparse, memory ∝ surface area), then zero-level-set extraction
+/// (OpenVDB volumeToMesh) keeping only polygons whose cells have all eight voxels observed, outward
+/// normals from the TSDF gradient, small components dropped. `result` (optional) receives the
+/// statistics (its `scan` is left untouched).
 Mesh fuse_depth_maps(const std::vector<DepthMap>& maps, const ScannerOptions& options,
                      ScanResult* result = nullptr);
 
@@ -128,11 +136,17 @@ ScanResult scan(const std::vector<Mesh>& meshes, const ScannerOptions& options =
 // --- Checks shared with the synthetic-data tests (issue 3) ---
 
 /// Per point, the distance to the closest point of `surface` (m), signed by the side: positive
-/// where the point lies on the side the surface's face normal points to (outside), negative
-/// behind it. The sign uses the angle-weighted pseudo-normal at the closest feature (Bærentzen &
-/// Aanæs 2005), so it is exact for closed consistently oriented meshes and locally meaningful
-/// for open scans. `surface` needs faces; Embree point queries (BVH), OpenMP over points.
+/// where the point lies on the side the surface's normal points to (outside), negative behind
+/// it. The side uses the vertex normals (surface.N, or area-weighted ones) interpolated at the
+/// closest point, which is independent of which equally close face is found (deterministic)
+/// and meaningful for open scans. Embree point queries (BVH), OpenMP over points.
 Eigen::VectorXd signed_distances(const Vertices& points, const Mesh& surface);
+
+/// Per point, whether some depth map sees it: the point projects into the image and the depth
+/// there is within `tolerance` (m) of the point's own z-depth (not occluded, not a hole of the
+/// sensor). E.g. the body vertices "that a camera sees" under clothes of a given thickness.
+std::vector<char> visible_points(const Vertices& points, const std::vector<DepthMap>& maps,
+                                 double tolerance);
 
 /// Fraction of `points` that lie inside or on `surface`: signed distance ≤ `tolerance` (m).
 /// E.g. body vertices against the scan of the dressed body ("body inside the scan").
