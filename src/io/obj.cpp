@@ -15,6 +15,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "bodyshape/core/error.h"
@@ -305,6 +306,9 @@ ObjData ObjParser::parse(std::string_view text) {
   if (std::memchr(text.data(), '\0', text.size()) != nullptr) {
     throw IOError(file_, "contains NUL bytes: not a text OBJ file");
   }
+  // A UTF-8 byte order mark would otherwise hide the first line's keyword (and so shift every
+  // vertex index after a lost "v" line).
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);
   while (!text.empty()) {
     ++line_;
     const std::size_t eol = text.find('\n');

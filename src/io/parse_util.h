@@ -3,6 +3,7 @@
 // formatting with std::to_chars, and the checks every reader and writer shares.
 #pragma once
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>

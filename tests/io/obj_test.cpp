@@ -70,6 +70,10 @@ TEST(Obj, CrlfLineEndingsAndForwardReferences) {
   EXPECT_EQ(d.mesh.F, (Faces(1, 3) << 0, 1, 2).finished());
   ASSERT_EQ(d.group_names.size(), 1u);
   EXPECT_EQ(d.group_names[0], "a");  // no '\r' left in the name
+  // A UTF-8 byte order mark does not hide the first vertex.
+  const ObjData bom = read_obj_text(dir, "\xEF\xBB\xBFv 5 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  ASSERT_EQ(bom.mesh.V.rows(), 3);
+  EXPECT_EQ(bom.mesh.V(0, 0), 5.0);
 }
 
 TEST(Obj, KeepsNormalsOnlyWhenUniquePerVertex) {
