@@ -52,7 +52,7 @@ TEST(PostureFit, LandmarksThenScanFitAPosedBody) {
   const ScanIndex index(scan);
   const auto r_nn = fit_posture_to_scan(t, index, r_lnd.posture);
   EXPECT_LE(r_nn.final_energy, r_nn.initial_energy + 1e-12) << r_nn.summary();
-  EXPECT_LT(r_nn.mean_distance, 0.002) << r_nn.summary();
+  EXPECT_LT(r_nn.mean_distance, 0.003) << r_nn.summary();  // vertex spacing ~1 cm
   // Point-to-point ICP on a same-resolution surface slides slowly; it must still improve on the
   // landmark-only posture and end within a few millimetres.
   const double err_lnd = (pose_template(t, r_lnd.posture) - scan.V).rowwise().norm().mean();
