@@ -5,6 +5,7 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "bodyshape/synth/scanner.h"
 #include "bodyshape/synth/subject.h"
 #include "test_util.h"
 
@@ -93,6 +94,44 @@ TEST(Database, FullResolutionAndPaperSchedule) {
   EXPECT_THROW(read_database(a.path() / "nothing"), IOError);
   o.resolution = "proxy:nonexistent";
   EXPECT_THROW(generate_database(factory(), o), InvalidInput);
+}
+
+}  // namespace
+}  // namespace bodyshape
+
+namespace bodyshape {
+namespace {
+
+double quantile(Eigen::VectorXd v, double q) {
+  std::sort(v.data(), v.data() + v.size());
+  return v(static_cast<Eigen::Index>(q * double(v.size() - 1)));
+}
+
+TEST(Subject, PosedClothesStayOutsideTheBody) {
+  // DESIGN §8: clothes are fitted in the rest pose and posed with weights interpolated from their
+  // reference vertices; posed, they must still lie outside or on the posed body.
+  struct Case {
+    double gender;
+    const char* garment;
+  } cases[] = {{1.0, "male_casualsuit01"}, {0.0, "female_sportsuit01"}, {1.0, "male_worksuit01"}};
+  for (const auto& c : cases) {
+    ShapeParameters p;
+    p.macro.gender = c.gender;
+    const Subject s = make_subject(factory(), p);
+    const ProxyFit& fit = factory().proxy(factory().clothes_path(c.garment));
+    for (int pose = 0; pose < 3; ++pose) {
+      const SubjectPose sp =
+          pose == 0 ? standard_pose(factory()) : library_pose(factory(), s, 2 * pose);
+      const PosedSubject posed = pose_subject(factory(), s, sp.pose);
+      const Mesh garment = posed_proxy(factory(), fit, s, posed);
+      const Eigen::VectorXd d = signed_distances(garment.V, body_of(factory(), posed.V));
+      const double q01 = quantile(d, 0.01), q99 = quantile(d, 0.99);
+      EXPECT_GT(q01, -0.008) << c.garment << " " << sp.source;
+      EXPECT_LT(q99, 0.06) << c.garment << " " << sp.source;
+      std::printf("%s %-18s 1%% %+.1f mm  99%% %.1f mm\n", c.garment, sp.source.c_str(), q01 * 1000,
+                  q99 * 1000);
+    }
+  }
 }
 
 }  // namespace
