@@ -4,6 +4,7 @@
 
 #include "bodyshape/io/assets.h"
 #include "bodyshape/synth/database.h"
+#include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
 #include "commands.h"
 #include "progress.h"
@@ -64,6 +65,69 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
     if (bar) bar->finish();
     std::cout << r.summary() << "\n";
   });
+
+  // Options shared by `synth scan` and `synth sequence`.
+  struct ScanArgs {
+    ScanSetOptions o;
+    std::string out, assets, motion = "squat";
+    int count = 1, frames = 31;
+    double voxel = 0.005;
+  };
+  auto add_scan_options = [](CLI::App* c, ScanArgs& s) {
+    c->add_option("--out,-o", s.out, "Output folder (scans/, truth/)")->required();
+    c->add_option("--seed", s.o.seed, "Random seed (subject, postures, noise)")
+        ->capture_default_str();
+    c->add_option(
+         "--clothes", s.o.clothes,
+         "Garments, comma-separated clothes folder names (e.g. male_casualsuit01,shoes03); "
+         "none = minimal clothing")
+        ->delimiter(',');
+    c->add_option("--noise", s.o.noise, "Noise spec, e.g. gaussian=0.01,outliers=0.02,holes=5");
+    c->add_option("--resolution", s.o.resolution,
+                  "Topology of the truth bodies: full or proxy:NAME")
+        ->capture_default_str();
+    c->add_option("--voxel", s.voxel, "Scanner resolution (TSDF voxel size), metres")
+        ->capture_default_str()
+        ->check(CLI::Range(0.001, 0.05));
+    c->add_option("--assets", s.assets, "MakeHuman assets folder (default: search)");
+  };
+  auto run_scan = [](ScanArgs& s, bool sequence) {
+    AssetsOptions ao;
+    ao.dir = s.assets;
+    const BodyFactory factory(assets_dir(ao));
+    s.o.out = s.out;
+    s.o.scanner.voxel_size = s.voxel;
+    std::unique_ptr<Progress> bar;
+    s.o.progress = [&](int done, int total) {
+      if (!bar) bar = std::make_unique<Progress>(sequence ? "synth sequence" : "synth scan", total);
+      bar->update(done);
+    };
+    const ScanSetResult r = sequence
+                                ? generate_sequence(factory, parse_motion(s.motion), s.frames, s.o)
+                                : generate_scan_set(factory, s.count, s.o);
+    if (bar) bar->finish();
+    std::cout << r.summary() << "\n";
+  };
+  auto sa = std::make_shared<ScanArgs>();
+  auto* sc = synth->add_subcommand(
+      "scan",
+      "Static scans of one dressed subject in K postures (posture 0 standard) with ground truth");
+  add_scan_options(sc, *sa);
+  sc->add_option("--postures", sa->count, "Number of scans/postures")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  sc->callback([sa, run_scan] { run_scan(*sa, false); });
+
+  auto qa = std::make_shared<ScanArgs>();
+  auto* sq = synth->add_subcommand(
+      "sequence", "A motion sequence of scans of one dressed subject with ground truth");
+  add_scan_options(sq, *qa);
+  sq->add_option("--motion", qa->motion, "squat (the paper's), walk, kick or dance")
+      ->capture_default_str();
+  sq->add_option("--frames", qa->frames, "Number of frames")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  sq->callback([qa, run_scan] { run_scan(*qa, true); });
 });
 
 }  // namespace

@@ -49,3 +49,20 @@ std::vector<Eigen::Vector2d> horizontal_section(const Vertices& V, const Faces& 
 double convex_hull_perimeter(std::vector<Eigen::Vector2d> points);
 
 }  // namespace bodyshape
+
+namespace bodyshape {
+
+struct RiggedTemplate;
+
+/// A body in the template topology in any posture, brought to the standard posture (DESIGN §10,
+/// issue "measurements"): the template's 17-bone posture is fitted to the body with the known
+/// vertex correspondence (least squares over all vertices, fit/posture_fit.h), then every
+/// vertex is un-posed by inverting its blended skinning matrix, v = (Σ_k w_k B_k)⁻¹ v'.
+struct UnposeResult {
+  Vertices V;           ///< the body in the standard posture
+  double fit_rms = 0;   ///< RMS distance of the posed template to the body, metres
+  std::string summary;  ///< what was done
+};
+UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t);
+
+}  // namespace bodyshape

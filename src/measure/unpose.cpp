@@ -1,0 +1,51 @@
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "bodyshape/core/error.h"
+#include "bodyshape/fit/posture_fit.h"
+#include "bodyshape/measure/measurements.h"
+
+namespace bodyshape {
+
+UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t) {
+  if (posed.rows() != t.V.rows()) {
+    throw InvalidInput("unpose: the body has " + std::to_string(posed.rows()) +
+                       " vertices, the template topology " + std::to_string(t.V.rows()));
+  }
+  if (!posed.allFinite()) throw InvalidInput("unpose: non-finite vertex positions");
+  // Posture: closed-form start from the landmarks, then all vertices with known correspondence.
+  const Posture init = initial_posture_from_landmarks(t, landmark_positions(posed, [&] {
+                                                        TemplateLandmarks l;
+                                                        l.num_vertices =
+                                                            static_cast<int>(t.V.rows());
+                                                        l.vertex = t.landmark_vertex;
+                                                        return l;
+                                                      }()));
+  std::vector<int> all(static_cast<size_t>(t.V.rows()));
+  std::iota(all.begin(), all.end(), 0);
+  const PostureFitResult fit = fit_posture_to_points(t, all, posed, init);
+  const BoneTransforms B = bone_transforms(t.skeleton, fit.posture);
+  UnposeResult r;
+  r.V.resize(posed.rows(), 3);
+  for (Eigen::Index j = 0; j < posed.rows(); ++j) {
+    Eigen::Matrix<double, 3, 4> blend = Eigen::Matrix<double, 3, 4>::Zero();
+    for (SkinWeights::InnerIterator it(t.weights, j); it; ++it) {
+      blend += it.value() * B[static_cast<size_t>(it.col())].matrix().topRows<3>();
+    }
+    r.V.row(j) =
+        (blend.leftCols<3>().inverse() * (posed.row(j).transpose() - blend.col(3))).transpose();
+  }
+  // The root's uniform scale fitted the template's size to the body's: undo it, so the un-posed
+  // body keeps its own size (x = hips + s (x̂ − hips)).
+  const Eigen::RowVector3d hips = t.skeleton.joints.row(0);
+  r.V = ((r.V.rowwise() - hips) * fit.posture.scale).rowwise() + hips;
+  r.fit_rms = std::sqrt(fit.final_energy / static_cast<double>(posed.rows()));
+  std::ostringstream s;
+  s << "un-posed with the 17-bone skinning: posture fitted by least squares over " << posed.rows()
+    << " corresponding vertices (" << fit.summary() << "), RMS " << r.fit_rms * 1000 << " mm";
+  r.summary = s.str();
+  return r;
+}
+
+}  // namespace bodyshape
