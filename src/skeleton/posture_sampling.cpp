@@ -1,6 +1,7 @@
 #include "bodyshape/skeleton/posture_sampling.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -159,26 +160,69 @@ bool limb_bone(int b) {
          b == bone::kThighR || b == bone::kShinR || b == bone::kFootR;
 }
 
-// Winding numbers of the points `idx` of P w.r.t. the triangles T over P; points outside the
-// bounding box of T (enlarged by 1 mm) are outside and get 0 without evaluation.
+// Winding numbers of the points `idx` of P w.r.t. the triangles T over P, T sorted into
+// spatial clusters [begin[c], begin[c + 1]). A cluster far from the point (distance > 3 × its
+// radius) contributes its dipole term Ω ≈ N·(c − p)/|c − p|³ (N its area vector, c its area
+// centroid; the "fast winding number" of Barill et al. 2018, first order); near clusters are
+// summed exactly. Points outside the bounding box of T (+1 mm) are outside: 0.
 std::vector<double> winding_numbers(const Vertices& P, const Faces& T,
-                                    const std::vector<int>& idx) {
+                                    const std::vector<int>& begin, const std::vector<int>& idx) {
+  const int nc = static_cast<int>(begin.size()) - 1;
+  std::vector<Eigen::Vector3d> N(static_cast<size_t>(nc)), C(static_cast<size_t>(nc));
+  std::vector<double> radius(static_cast<size_t>(nc), 0.0);
   Eigen::RowVector3d lo = Eigen::RowVector3d::Constant(1e300), hi = -lo;
-  for (Eigen::Index f = 0; f < T.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      lo = lo.cwiseMin(P.row(T(f, k)));
-      hi = hi.cwiseMax(P.row(T(f, k)));
+  for (int c = 0; c < nc; ++c) {
+    Eigen::Vector3d n = Eigen::Vector3d::Zero(), centroid = Eigen::Vector3d::Zero();
+    double area = 0;
+    for (int f = begin[c]; f < begin[c + 1]; ++f) {
+      const Eigen::Vector3d a = P.row(T(f, 0)).transpose(), b = P.row(T(f, 1)).transpose(),
+                            d = P.row(T(f, 2)).transpose();
+      const Eigen::Vector3d cr = 0.5 * (b - a).cross(d - a);
+      n += cr;
+      area += cr.norm();
+      centroid += cr.norm() * (a + b + d) / 3.0;
+      for (int k = 0; k < 3; ++k) {
+        lo = lo.cwiseMin(P.row(T(f, k)));
+        hi = hi.cwiseMax(P.row(T(f, k)));
+      }
     }
+    centroid = area > 0 ? Eigen::Vector3d(centroid / area)
+                        : Eigen::Vector3d(P.row(T(begin[c], 0)).transpose());
+    double r = 0;
+    for (int f = begin[c]; f < begin[c + 1]; ++f) {
+      for (int k = 0; k < 3; ++k) r = std::max(r, (P.row(T(f, k)).transpose() - centroid).norm());
+    }
+    N[c] = n;
+    C[c] = centroid;
+    radius[c] = r;
   }
   lo.array() -= 1e-3;
   hi.array() += 1e-3;
   std::vector<double> w(idx.size(), 0.0);
   const auto n = static_cast<long>(idx.size());
-#pragma omp parallel for schedule(dynamic, 16)
+#pragma omp parallel for schedule(dynamic, 16) if (n > 256)
   for (long i = 0; i < n; ++i) {
-    const Eigen::RowVector3d q = P.row(idx[static_cast<size_t>(i)]);
-    if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
-    w[static_cast<size_t>(i)] = winding_number(P, T, q.transpose());
+    const Eigen::Vector3d q = P.row(idx[static_cast<size_t>(i)]).transpose();
+    if ((q.transpose().array() < lo.array()).any() || (q.transpose().array() > hi.array()).any())
+      continue;
+    double omega = 0;
+    for (int c = 0; c < nc; ++c) {
+      const Eigen::Vector3d d = C[c] - q;
+      const double dist = d.norm();
+      if (dist > 3.0 * radius[c]) {
+        omega += N[c].dot(d) / (dist * dist * dist);
+        continue;
+      }
+      for (int f = begin[c]; f < begin[c + 1]; ++f) {
+        const Eigen::Vector3d a = P.row(T(f, 0)).transpose() - q;
+        const Eigen::Vector3d b = P.row(T(f, 1)).transpose() - q;
+        const Eigen::Vector3d e = P.row(T(f, 2)).transpose() - q;
+        const double la = a.norm(), lb = b.norm(), le = e.norm();
+        omega += 2.0 * std::atan2(a.dot(b.cross(e)),
+                                  la * lb * le + a.dot(b) * le + b.dot(e) * la + e.dot(a) * lb);
+      }
+    }
+    w[static_cast<size_t>(i)] = omega / (4.0 * std::numbers::pi);
   }
   return w;
 }
@@ -220,9 +264,25 @@ TorsoPenetrationCheck::TorsoPenetrationCheck(const Vertices& rest, const Faces& 
     }
     if (torso) keep.push_back(static_cast<int>(f));
   }
-  torso_.resize(static_cast<Eigen::Index>(keep.size()), 3);
-  for (size_t i = 0; i < keep.size(); ++i)
-    torso_.row(static_cast<Eigen::Index>(i)) = faces.row(keep[i]);
+  // Sort the torso faces into clusters: cells of a 6 cm grid over the rest face centroids.
+  const double cell = 0.06;
+  std::vector<std::pair<std::array<long, 3>, int>> keyed;
+  for (int f : keep) {
+    const Eigen::RowVector3d c =
+        (rest.row(faces(f, 0)) + rest.row(faces(f, 1)) + rest.row(faces(f, 2))) / 3.0;
+    keyed.push_back(
+        {{static_cast<long>(std::floor(c.x() / cell)), static_cast<long>(std::floor(c.y() / cell)),
+          static_cast<long>(std::floor(c.z() / cell))},
+         f});
+  }
+  std::sort(keyed.begin(), keyed.end());
+  torso_.resize(static_cast<Eigen::Index>(keyed.size()), 3);
+  for (size_t i = 0; i < keyed.size(); ++i) {
+    torso_.row(static_cast<Eigen::Index>(i)) = faces.row(keyed[i].second);
+    if (i == 0 || keyed[i].first != keyed[i - 1].first)
+      cluster_begin_.push_back(static_cast<int>(i));
+  }
+  cluster_begin_.push_back(static_cast<int>(keyed.size()));
 
   std::vector<int> candidates;
   for (Eigen::Index v = 0; v < n; ++v) {
@@ -239,7 +299,7 @@ TorsoPenetrationCheck::TorsoPenetrationCheck(const Vertices& rest, const Faces& 
     return out;
   };
   candidates = stride(candidates, 2 * static_cast<size_t>(options.max_samples));
-  const std::vector<double> w = winding_numbers(rest, torso_, candidates);
+  const std::vector<double> w = winding_numbers(rest, torso_, cluster_begin_, candidates);
   std::vector<int> outside;
   for (size_t i = 0; i < candidates.size(); ++i) {
     if (w[i] < 0.1) outside.push_back(candidates[i]);
@@ -247,8 +307,12 @@ TorsoPenetrationCheck::TorsoPenetrationCheck(const Vertices& rest, const Faces& 
   samples_ = stride(outside, static_cast<size_t>(options.max_samples));
 }
 
+std::vector<double> TorsoPenetrationCheck::sample_winding_numbers(const Vertices& posed) const {
+  return winding_numbers(posed, torso_, cluster_begin_, samples_);
+}
+
 int TorsoPenetrationCheck::count_inside(const Vertices& posed) const {
-  const std::vector<double> w = winding_numbers(posed, torso_, samples_);
+  const std::vector<double> w = sample_winding_numbers(posed);
   return static_cast<int>(
       std::count_if(w.begin(), w.end(), [&](double x) { return x > options_.threshold; }));
 }

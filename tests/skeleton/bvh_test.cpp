@@ -278,3 +278,35 @@ TEST(Bvh, PostureMotionRoundTrip) {
 
 }  // namespace
 }  // namespace bodyshape
+
+namespace bodyshape {
+namespace {
+
+// What the poses are called for: tpose.bvh lifts the arms level, sit01.bvh bends the hips so
+// the knees come forward, run01.bvh swings one thigh forward and the other back.
+TEST(Bvh, MakeHumanPosesLookLikeTheirNames) {
+  const auto& d = testing::makehuman_data();
+  const MakeHumanRest rest = makehuman_rest(d.rig, d.V);
+  auto posed_head = [&](const std::string& file, const std::string& bone_name) {
+    const BvhMotion m = read_bvh(testing::makehuman_dir() / "poses" / file);
+    const BoneTransforms B =
+        makehuman_bone_transforms(d.rig, rest, makehuman_pose_from_bvh(m, d.rig, rest));
+    const int b = d.rig.find_bone(bone_name);
+    return Eigen::Vector3d(B[b] * rest.head.row(b).transpose());
+  };
+  const Eigen::Vector3d shoulder = posed_head("tpose.bvh", "upperarm01.L");
+  const Eigen::Vector3d wrist = posed_head("tpose.bvh", "wrist.L");
+  EXPECT_LT(std::abs(wrist.y() - shoulder.y()), 0.1 * (wrist - shoulder).norm());  // level
+  EXPECT_GT(wrist.x(), shoulder.x() + 0.4);  // out to the left
+  const Eigen::Vector3d hip = posed_head("sit01.bvh", "upperleg01.L");
+  const Eigen::Vector3d knee = posed_head("sit01.bvh", "lowerleg01.L");
+  EXPECT_GT(knee.z() - hip.z(), 0.5 * (knee - hip).norm());  // thigh points forward
+  const double left =
+      posed_head("run01.bvh", "lowerleg01.L").z() - posed_head("run01.bvh", "upperleg01.L").z();
+  const double right =
+      posed_head("run01.bvh", "lowerleg01.R").z() - posed_head("run01.bvh", "upperleg01.R").z();
+  EXPECT_GT(std::abs(left - right), 0.1);  // the thighs swing apart
+}
+
+}  // namespace
+}  // namespace bodyshape

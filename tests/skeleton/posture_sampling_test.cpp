@@ -136,6 +136,22 @@ TEST(PostureSampling, TorsoPenetrationCheck) {
   std::cout << "[ measured ] arm through the chest: " << inside << " of " << check.samples().size()
             << " limb samples inside the torso\n";
   EXPECT_GT(inside, 10);
+  // The clustered (far-field) winding numbers match the exact sum over the torso faces.
+  const std::vector<double> fast = check.sample_winding_numbers(through);
+  double worst = 0, worst_culled = 0;
+  for (size_t i = 0; i < fast.size(); i += 7) {
+    const double exact =
+        winding_number(through, check.torso_faces(), through.row(check.samples()[i]).transpose());
+    if (fast[i] == 0.0) {  // culled by the bounding box: outside, at least not near inside
+      worst_culled = std::max(worst_culled, exact);
+    } else {
+      worst = std::max(worst, std::abs(fast[i] - exact));
+    }
+  }
+  std::cout << "[ measured ] fast vs exact winding number: worst difference " << worst
+            << ", largest exact value of a box-culled sample " << worst_culled << "\n";
+  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(worst_culled, 0.25);
   // Rejection sampling returns clean postures, deterministically.
   auto pose = [&](const Posture& q) {
     return skin_vertices(d.V, d.weights17, bone_transforms(s, q));

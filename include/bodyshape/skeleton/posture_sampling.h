@@ -86,8 +86,9 @@ bool within_limits(const Skeleton& skeleton, const Posture& posture,
 /// than 5 % torso weight, and clearly outside the rest torso: winding number < 0.1). A posed
 /// body penetrates when a sampled limb vertex has generalised winding number (Jacobson et al.
 /// 2013, which is robust to the open sockets of the torso surface) > `threshold` with respect
-/// to the posed torso surface. Hand-written: no Debian package computes winding numbers of an
-/// open mesh (Embree's ray parity needs a closed surface).
+/// to the posed torso surface, evaluated with the far-field (dipole) approximation of Barill et
+/// al. 2018 for distant clusters of torso faces and exactly for near ones. Hand-written: no Debian
+/// package computes winding numbers of an open mesh (Embree's ray parity needs a closed surface).
 struct PenetrationOptions {
   double threshold = 0.5;  ///< winding number counted as inside
   int max_samples = 1500;  ///< limb vertices tested (evenly strided)
@@ -102,11 +103,14 @@ class TorsoPenetrationCheck {
   /// the rows of `rest` (same topology).
   int count_inside(const Vertices& posed) const;
   bool penetrates(const Vertices& posed) const { return count_inside(posed) > 0; }
+  /// Winding number of each sample (in samples() order) w.r.t. the posed torso surface.
+  std::vector<double> sample_winding_numbers(const Vertices& posed) const;
   const std::vector<int>& samples() const { return samples_; }
   const Faces& torso_faces() const { return torso_; }
 
  private:
-  Faces torso_;
+  Faces torso_;                     ///< sorted by cluster
+  std::vector<int> cluster_begin_;  ///< cluster c is torso_ rows [begin[c], begin[c + 1])
   std::vector<int> samples_;
   PenetrationOptions options_;
 };

@@ -1,0 +1,104 @@
+// Posing one full-resolution MakeHuman body (19158 vertices): the 163-bone rig with a BVH pose
+// and a random 17-bone posture, and 17-bone linear blend skinning.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <random>
+
+#include "bodyshape/io/mesh_io.h"
+#include "bodyshape/skeleton/bvh.h"
+#include "bodyshape/skeleton/makehuman_rig.h"
+#include "bodyshape/skeleton/posture_sampling.h"
+
+namespace {
+
+using namespace bodyshape;
+
+std::filesystem::path assets() {
+  if (const char* env = std::getenv("BODYSHAPE_ASSETS"); env && *env) return env;
+  return std::filesystem::path(BODYSHAPE_SOURCE_DIR) / ".." / "shared" / "makehuman";
+}
+
+struct Data {
+  Vertices V;
+  MakeHumanRig rig;
+  Skeleton skeleton;
+  SkinWeights w17;
+  BvhMotion pose;
+};
+
+const Data& data() {
+  static const Data d = [] {
+    Data x;
+    MeshReadOptions o;
+    o.scale = 0.1;
+    x.V = read_obj(assets() / "base" / "base.obj", o).mesh.V;
+    x.rig = read_makehuman_rig(assets() / "rigs" / "default.mhskel",
+                               assets() / "rigs" / "default_weights.mhw", x.V.rows());
+    x.skeleton = makehuman_skeleton(x.rig, x.V);
+    x.w17 = collapse_weights(x.rig);
+    x.pose = read_bvh(assets() / "poses" / "run01.bvh");
+    return x;
+  }();
+  return d;
+}
+
+// Rest frames from the shaped body + BVH retargeting + 163 transforms + LBS.
+void BM_PoseFullBodyWithBvh(benchmark::State& state) {
+  const Data& d = data();
+  for (auto _ : state) {
+    const MakeHumanRest rest = makehuman_rest(d.rig, d.V);
+    const MakeHumanPose pose = makehuman_pose_from_bvh(d.pose, d.rig, rest);
+    Vertices v = skin_vertices(d.V, d.rig.weights, makehuman_bone_transforms(d.rig, rest, pose));
+    benchmark::DoNotOptimize(v.data());
+  }
+}
+BENCHMARK(BM_PoseFullBodyWithBvh)->Unit(benchmark::kMillisecond);
+
+void BM_PoseFullBodyWithPosture(benchmark::State& state) {
+  const Data& d = data();
+  std::mt19937_64 rng(1);
+  const Posture p = sample_posture(d.skeleton, rng);
+  for (auto _ : state) {
+    Vertices v = pose_makehuman(d.rig, d.V, makehuman_pose_from_posture(d.rig, d.skeleton, p));
+    benchmark::DoNotOptimize(v.data());
+  }
+}
+BENCHMARK(BM_PoseFullBodyWithPosture)->Unit(benchmark::kMillisecond);
+
+void BM_Skin17Bones(benchmark::State& state) {
+  const Data& d = data();
+  std::mt19937_64 rng(1);
+  const Posture p = sample_posture(d.skeleton, rng);
+  for (auto _ : state) {
+    Vertices v = skin_vertices(d.V, d.w17, bone_transforms(d.skeleton, p));
+    benchmark::DoNotOptimize(v.data());
+  }
+}
+BENCHMARK(BM_Skin17Bones)->Unit(benchmark::kMillisecond);
+
+void BM_TorsoPenetrationCount(benchmark::State& state) {
+  const Data& d = data();
+  const ObjData obj = [] {
+    MeshReadOptions o;
+    o.scale = 0.1;
+    return read_obj(assets() / "base" / "base.obj", o);
+  }();
+  const auto body =
+      std::find(obj.group_names.begin(), obj.group_names.end(), "body") - obj.group_names.begin();
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < obj.mesh.F.rows(); ++f) {
+    if (obj.face_group[f] == body) keep.push_back(static_cast<int>(f));
+  }
+  Faces F(static_cast<Eigen::Index>(keep.size()), 3);
+  for (size_t i = 0; i < keep.size(); ++i)
+    F.row(static_cast<Eigen::Index>(i)) = obj.mesh.F.row(keep[i]);
+  const TorsoPenetrationCheck check(d.V, F, d.w17);
+  std::mt19937_64 rng(2);
+  const Vertices posed =
+      skin_vertices(d.V, d.w17, bone_transforms(d.skeleton, sample_posture(d.skeleton, rng)));
+  for (auto _ : state) benchmark::DoNotOptimize(check.count_inside(posed));
+}
+BENCHMARK(BM_TorsoPenetrationCount)->Unit(benchmark::kMillisecond);
+
+}  // namespace
