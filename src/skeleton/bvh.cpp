@@ -297,7 +297,6 @@ void write_bvh(const std::filesystem::path& path, const BvhMotion& m) {
     std::vector<std::vector<int>> children(m.joints.size());
     for (size_t j = 1; j < m.joints.size(); ++j)
       children[static_cast<size_t>(m.joints[j].parent)].push_back(static_cast<int>(j));
-    std::ostringstream num;
     auto vec = [](const Eigen::Vector3d& v) {
       std::ostringstream s;
       s << std::fixed << std::setprecision(6) << v.x() << ' ' << v.y() << ' ' << v.z();
@@ -551,6 +550,11 @@ std::vector<Posture> postures_from_bvh(const BvhMotion& m, Skeleton* skeleton,
     if (rot.size() != 3) throw IOError(path, "joint \"" + j.name + "\" needs 3 rotation channels");
     if (is_leaf(b) && !j.end_site)
       throw IOError(path, "leaf joint \"" + j.name + "\" has no End Site");
+    if (b == 0) {
+      int pos = 0;
+      for (BvhChannel c : j.channels) pos += !is_rotation(c);
+      if (pos != 3) throw IOError(path, "root joint \"" + j.name + "\" needs 3 position channels");
+    }
   }
   const PointRows P = m.rest_positions();
   Skeleton s;

@@ -128,6 +128,13 @@ MakeHumanRig read_makehuman_rig(const std::filesystem::path& mhskel,
       throw IOError(file, "bone \"" + name + "\": head/tail must be joint names");
     rig.head[b] = joint(h.get<std::string>(), name);
     rig.tail[b] = joint(t.get<std::string>(), name);
+    if (def.contains("rotation_plane") && !def.at("rotation_plane").is_string() &&
+        !def.at("rotation_plane").is_null() && def.at("rotation_plane") != json(0)) {
+      // MakeHuman averages the normals of a list of planes (rigs remapped from the default
+      // one); the default rig never does, and silently using +Y would give wrong frames.
+      throw IOError(file, "bone \"" + name + "\": rotation_plane must be one plane name, found " +
+                              def.at("rotation_plane").dump());
+    }
     if (def.contains("rotation_plane") && def.at("rotation_plane").is_string()) {
       const std::string pname = def.at("rotation_plane").get<std::string>();
       if (!planes.contains(pname) || !planes.at(pname).is_array() || planes.at(pname).size() != 3) {
