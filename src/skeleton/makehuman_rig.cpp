@@ -44,6 +44,7 @@ MakeHumanRig read_makehuman_rig(const std::filesystem::path& mhskel,
                                 const std::filesystem::path& mhw, Eigen::Index num_vertices) {
   MakeHumanRig rig;
   rig.num_vertices = num_vertices;
+  rig.source = mhskel.string();
   const json skel = parse_json(mhskel);
   const std::string file = mhskel.string();
 
@@ -332,7 +333,11 @@ std::vector<std::pair<std::string, int>> listed_bones() {
 
 int required_bone(const MakeHumanRig& rig, const std::string& name) {
   const int b = rig.find_bone(name);
-  if (b < 0) throw InvalidInput("MakeHuman rig: bone \"" + name + "\" (DESIGN §3) is missing");
+  if (b < 0) {
+    const std::string problem = "bone \"" + name + "\" (DESIGN §3's collapse needs it) is missing";
+    if (!rig.source.empty()) throw IOError(rig.source, problem);
+    throw InvalidInput("MakeHuman rig: " + problem);
+  }
   return b;
 }
 

@@ -309,8 +309,14 @@ TEST_F(RigFiles, ReadsASmallRigAndNormalisesWeights) {
   const PointRows J = makehuman_joint_positions(rig, V);
   const auto r_h =
       std::find(rig.joint_names.begin(), rig.joint_names.end(), "r_h") - rig.joint_names.begin();
-  EXPECT_EQ(J(r_h, 0), 2.0);                           // mean of vertices 0 and 1
-  EXPECT_THROW(collapse_bone_map(rig), InvalidInput);  // not a MakeHuman default rig
+  EXPECT_EQ(J(r_h, 0), 2.0);  // mean of vertices 0 and 1
+  try {                       // not a MakeHuman default rig: no spine05
+    collapse_bone_map(rig);
+    ADD_FAILURE() << "no error";
+  } catch (const IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("a.mhskel"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("\"spine05\""), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(RigFiles, RejectsBrokenFilesNamingThem) {

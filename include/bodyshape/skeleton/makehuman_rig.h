@@ -51,6 +51,7 @@ struct MakeHumanRig {
   std::vector<std::array<int, 3>> plane;  ///< per bone, roll-plane joints; {−1,−1,−1} if none
   SkinWeights weights;                    ///< #V × #bones, rows sum to 1
   Eigen::Index num_vertices = 0;
+  std::string source;  ///< the .mhskel path it was read from (for error messages)
 
   int num_bones() const { return static_cast<int>(bone_names.size()); }
   /// Index of a bone name; −1 if absent.
@@ -98,7 +99,8 @@ Vertices pose_makehuman(const MakeHumanRig& rig, const Vertices& V, const MakeHu
 // ---- The collapse to the 17-bone skeleton (DESIGN §3). ----
 
 /// Per MakeHuman bone, the 17-bone index of its nearest ancestor-or-self in DESIGN §3's list.
-/// IOError-free: InvalidInput if a bone named in the list is missing from the rig.
+/// IOError naming the .mhskel (InvalidInput for a rig built in memory) if a bone named there is
+/// missing from the rig.
 std::vector<int> collapse_bone_map(const MakeHumanRig& rig);
 
 /// The 17-bone rest skeleton of the body V: hips = head of spine05, back = head of spine03,
