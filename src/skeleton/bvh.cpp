@@ -361,8 +361,21 @@ Eigen::Vector3d rotation_to_bvh_euler(const Eigen::Matrix3d& R,
   if (axes.size() != 3 || axes[0] == axes[1] || axes[1] == axes[2] || axes[0] == axes[2]) {
     throw InvalidInput("rotation_to_bvh_euler: need three distinct rotation channels");
   }
-  // Eigen: R = AngleAxis(e0, a0) · AngleAxis(e1, a1) · AngleAxis(e2, a2).
-  return R.eulerAngles(axes[0], axes[1], axes[2]) / kDeg;
+  // Eigen: R = AngleAxis(e0, a0) · AngleAxis(e1, a1) · AngleAxis(e2, a2) with e0 ∈ [0, π]. Of
+  // the two Tait–Bryan solutions take the one with |e1| ≤ 90° (the other is (e0 + π, π − e1,
+  // e2 + π)), all wrapped to (−180°, 180°], so small rotations get small angles and a motion's
+  // curves do not jump in Blender.
+  auto wrap = [](double a) {
+    while (a > std::numbers::pi) a -= 2 * std::numbers::pi;
+    while (a <= -std::numbers::pi) a += 2 * std::numbers::pi;
+    return a;
+  };
+  Eigen::Vector3d e = R.eulerAngles(axes[0], axes[1], axes[2]);
+  if (std::abs(wrap(e(1))) > std::numbers::pi / 2) {
+    e = Eigen::Vector3d(e(0) + std::numbers::pi, std::numbers::pi - e(1), e(2) + std::numbers::pi);
+  }
+  for (int i = 0; i < 3; ++i) e(i) = wrap(e(i));
+  return e / kDeg;
 }
 
 // ---- MakeHuman pose files. ----

@@ -76,6 +76,14 @@ TEST(Bvh, ParsesChannelsAndComposesInDeclaredOrder) {
   // Euler extraction inverts the composition for that order.
   const Eigen::Vector3d e = rotation_to_bvh_euler(knee, m.joints[1].channels);
   EXPECT_LE((e - Eigen::Vector3d(40, 50, 60)).norm(), 1e-9);
+  // Small rotations get small angles (the canonical Tait–Bryan solution), for any order.
+  const Eigen::Matrix3d small =
+      (A(-2 * d, Eigen::Vector3d::UnitZ()) * A(3 * d, Eigen::Vector3d::UnitX()) *
+       A(-1 * d, Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
+  EXPECT_LE(
+      (rotation_to_bvh_euler(small, m.joints[0].channels) - Eigen::Vector3d(-2, 3, -1)).norm(),
+      1e-9);
   // The generic writer round-trips the file.
   write_bvh(dir / "b.bvh", m);
   const BvhMotion m2 = read_bvh(dir / "b.bvh");
