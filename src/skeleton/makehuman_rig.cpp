@@ -44,6 +44,7 @@ MakeHumanRig read_makehuman_rig(const std::filesystem::path& mhskel,
                                 const std::filesystem::path& mhw, Eigen::Index num_vertices) {
   MakeHumanRig rig;
   rig.num_vertices = num_vertices;
+  rig.source = mhskel.string();
   const json skel = parse_json(mhskel);
   const std::string file = mhskel.string();
 
@@ -128,6 +129,13 @@ MakeHumanRig read_makehuman_rig(const std::filesystem::path& mhskel,
       throw IOError(file, "bone \"" + name + "\": head/tail must be joint names");
     rig.head[b] = joint(h.get<std::string>(), name);
     rig.tail[b] = joint(t.get<std::string>(), name);
+    if (def.contains("rotation_plane") && !def.at("rotation_plane").is_string() &&
+        !def.at("rotation_plane").is_null() && def.at("rotation_plane") != json(0)) {
+      // MakeHuman averages the normals of a list of planes (rigs remapped from the default
+      // one); the default rig never does, and silently using +Y would give wrong frames.
+      throw IOError(file, "bone \"" + name + "\": rotation_plane must be one plane name, found " +
+                              def.at("rotation_plane").dump());
+    }
     if (def.contains("rotation_plane") && def.at("rotation_plane").is_string()) {
       const std::string pname = def.at("rotation_plane").get<std::string>();
       if (!planes.contains(pname) || !planes.at(pname).is_array() || planes.at(pname).size() != 3) {
@@ -325,7 +333,11 @@ std::vector<std::pair<std::string, int>> listed_bones() {
 
 int required_bone(const MakeHumanRig& rig, const std::string& name) {
   const int b = rig.find_bone(name);
-  if (b < 0) throw InvalidInput("MakeHuman rig: bone \"" + name + "\" (DESIGN §3) is missing");
+  if (b < 0) {
+    const std::string problem = "bone \"" + name + "\" (DESIGN §3's collapse needs it) is missing";
+    if (!rig.source.empty()) throw IOError(rig.source, problem);
+    throw InvalidInput("MakeHuman rig: " + problem);
+  }
   return b;
 }
 

@@ -76,6 +76,14 @@ TEST(Bvh, ParsesChannelsAndComposesInDeclaredOrder) {
   // Euler extraction inverts the composition for that order.
   const Eigen::Vector3d e = rotation_to_bvh_euler(knee, m.joints[1].channels);
   EXPECT_LE((e - Eigen::Vector3d(40, 50, 60)).norm(), 1e-9);
+  // Small rotations get small angles (the canonical Tait–Bryan solution), for any order.
+  const Eigen::Matrix3d small =
+      (A(-2 * d, Eigen::Vector3d::UnitZ()) * A(3 * d, Eigen::Vector3d::UnitX()) *
+       A(-1 * d, Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
+  EXPECT_LE(
+      (rotation_to_bvh_euler(small, m.joints[0].channels) - Eigen::Vector3d(-2, 3, -1)).norm(),
+      1e-9);
   // The generic writer round-trips the file.
   write_bvh(dir / "b.bvh", m);
   const BvhMotion m2 = read_bvh(dir / "b.bvh");
@@ -274,6 +282,38 @@ TEST(Bvh, PostureMotionRoundTrip) {
   // A file that is not a 17-bone motion is rejected with its name.
   const BvhMotion other = read_bvh(testing::makehuman_dir() / "poses" / "sit01.bvh");
   EXPECT_THROW(postures_from_bvh(other, nullptr, "sit01.bvh"), IOError);
+}
+
+}  // namespace
+}  // namespace bodyshape
+
+namespace bodyshape {
+namespace {
+
+// What the poses are called for: tpose.bvh lifts the arms level, sit01.bvh bends the hips so
+// the knees come forward, run01.bvh swings one thigh forward and the other back.
+TEST(Bvh, MakeHumanPosesLookLikeTheirNames) {
+  const auto& d = testing::makehuman_data();
+  const MakeHumanRest rest = makehuman_rest(d.rig, d.V);
+  auto posed_head = [&](const std::string& file, const std::string& bone_name) {
+    const BvhMotion m = read_bvh(testing::makehuman_dir() / "poses" / file);
+    const BoneTransforms B =
+        makehuman_bone_transforms(d.rig, rest, makehuman_pose_from_bvh(m, d.rig, rest));
+    const int b = d.rig.find_bone(bone_name);
+    return Eigen::Vector3d(B[b] * rest.head.row(b).transpose());
+  };
+  const Eigen::Vector3d shoulder = posed_head("tpose.bvh", "upperarm01.L");
+  const Eigen::Vector3d wrist = posed_head("tpose.bvh", "wrist.L");
+  EXPECT_LT(std::abs(wrist.y() - shoulder.y()), 0.1 * (wrist - shoulder).norm());  // level
+  EXPECT_GT(wrist.x(), shoulder.x() + 0.4);  // out to the left
+  const Eigen::Vector3d hip = posed_head("sit01.bvh", "upperleg01.L");
+  const Eigen::Vector3d knee = posed_head("sit01.bvh", "lowerleg01.L");
+  EXPECT_GT(knee.z() - hip.z(), 0.5 * (knee - hip).norm());  // thigh points forward
+  const double left =
+      posed_head("run01.bvh", "lowerleg01.L").z() - posed_head("run01.bvh", "upperleg01.L").z();
+  const double right =
+      posed_head("run01.bvh", "lowerleg01.R").z() - posed_head("run01.bvh", "upperleg01.R").z();
+  EXPECT_GT(std::abs(left - right), 0.1);  // the thighs swing apart
 }
 
 }  // namespace
