@@ -507,6 +507,7 @@ TEST(Assets, CliReportsTheFolder) {
       << out;
   EXPECT_TRUE(contains(out, "assets: " + dir + " (--assets)")) << out;
   EXPECT_TRUE(contains(out, "981 of 981 files verified")) << out;
+  EXPECT_TRUE(contains(out, "checked 981 files")) << out;  // progress (stderr, not a terminal)
 
   // --quiet: no progress lines on stderr.
   EXPECT_EQ(testing::run_cli("-q assets --verify-only --assets '" + dir + "' --cache '" +
