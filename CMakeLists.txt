@@ -28,6 +28,11 @@ find_package(CURL REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(embree 3 REQUIRED)
+find_package(Ceres 2 REQUIRED)
+# OpenVDB 10 (sparse TSDF volume and mesh extraction of the virtual scanner): Debian ships only a
+# Find module, not a config file.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
@@ -47,7 +52,8 @@ add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generate
 target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree PkgConfig::STB PkgConfig::LIBZIP)
+  Threads::Threads nanoflann::nanoflann Ceres::ceres PRIVATE CURL::libcurl OpenSSL::Crypto embree
+  OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP)
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 target_compile_definitions(bodyshape PUBLIC
   BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -60,12 +66,13 @@ set_target_properties(bodyshape_cli PROPERTIES OUTPUT_NAME bodyshape)
 target_link_libraries(bodyshape_cli PRIVATE bodyshape CLI11::CLI11)
 target_compile_options(bodyshape_cli PRIVATE ${BODYSHAPE_WARNINGS})
 
+file(GLOB_RECURSE BODYSHAPE_TEST_SUPPORT CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_fixtures.cpp)
 if(BODYSHAPE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB_RECURSE BODYSHAPE_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cpp)
-  add_executable(bodyshape_tests ${BODYSHAPE_TEST_SOURCES} ${PROJECT_SOURCE_DIR}/tests/test_util.cpp)
+  add_executable(bodyshape_tests ${BODYSHAPE_TEST_SOURCES} ${BODYSHAPE_TEST_SUPPORT} ${PROJECT_SOURCE_DIR}/tests/test_util.cpp)
   target_include_directories(bodyshape_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(bodyshape_tests PRIVATE bodyshape GTest::gtest GTest::gtest_main)
   target_compile_definitions(bodyshape_tests PRIVATE
@@ -78,7 +85,9 @@ if(BODYSHAPE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   file(GLOB BODYSHAPE_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*_bench.cpp)
   if(BODYSHAPE_BENCH_SOURCES)
-    add_executable(bodyshape_bench ${BODYSHAPE_BENCH_SOURCES})
+    add_executable(bodyshape_bench ${BODYSHAPE_BENCH_SOURCES} ${BODYSHAPE_TEST_SUPPORT} ${PROJECT_SOURCE_DIR}/tests/test_util.cpp)
+    target_include_directories(bodyshape_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_compile_definitions(bodyshape_bench PRIVATE BODYSHAPE_CLI_PATH="$<TARGET_FILE:bodyshape_cli>")
     target_link_libraries(bodyshape_bench PRIVATE bodyshape benchmark::benchmark benchmark::benchmark_main)
   endif()
 endif()
