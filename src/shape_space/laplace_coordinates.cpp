@@ -61,9 +61,9 @@ LaplaceTopology::LaplaceTopology(const Faces& F, Eigen::Index num_vertices,
     for (int a = ring_start_[j]; a < ring_start_[j + 1]; ++a)
       found = found || ring_index_[a] == first_neighbor[j];
     if (!found)
-      throw InvalidInput("LaplaceTopology: first_neighbor[" + std::to_string(j) + "] = " +
-                         std::to_string(first_neighbor[j]) + " is not a neighbour of vertex " +
-                         std::to_string(j));
+      throw InvalidInput("LaplaceTopology: first_neighbor[" + std::to_string(j) +
+                         "] = " + std::to_string(first_neighbor[j]) +
+                         " is not a neighbour of vertex " + std::to_string(j));
   }
   first_neighbor_ = std::move(first_neighbor);
   std::vector<std::vector<int>> rev(num_vertices);

@@ -1,8 +1,8 @@
 // E_human (paper §5.4, eq. 8), its exact gradient, and its minimisation.
 #include "bodyshape/shape_space/reconstruction.h"
 
-#include <Eigen/SparseCholesky>
 #include <LBFGS.h>
+#include <Eigen/SparseCholesky>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -53,8 +53,7 @@ class HumanEnergy {
     for (Eigen::Index j = 0; j < n; ++j) {
       const detail::Frame fr = detail::vertex_frame(V, topo_, cross_, j);
       const double w1 = omega_(j, 0), w2 = omega_(j, 1), w3 = omega_(j, 2);
-      const Vec3 r =
-          detail::laplace_offset(V, topo_, j) - (w1 * fr.f1 + w2 * fr.f2 + w3 * fr.f3);
+      const Vec3 r = detail::laplace_offset(V, topo_, j) - (w1 * fr.f1 + w2 * fr.f2 + w3 * fr.f3);
       energy += r.squaredNorm();
       if (!grad) continue;
       const Vec3 g = 2.0 * r;
@@ -119,8 +118,7 @@ void check_inputs(const Vertices& start, const LaplaceTopology& topo, const Vert
                        " vertices, the topology " + std::to_string(topo.num_vertices()));
   if (omega.rows() != topo.num_vertices())
     throw InvalidInput(std::string(what) + ": omega has " + std::to_string(omega.rows()) +
-                       " rows, the topology " + std::to_string(topo.num_vertices()) +
-                       " vertices");
+                       " rows, the topology " + std::to_string(topo.num_vertices()) + " vertices");
   if (!start.allFinite()) throw InvalidInput(std::string(what) + ": the mesh is not finite");
   if (!omega.allFinite()) throw InvalidInput(std::string(what) + ": omega is not finite");
 }
@@ -154,9 +152,12 @@ struct NormalisedObjective {
 
 const char* to_string(ReconstructionStatus status) {
   switch (status) {
-    case ReconstructionStatus::Converged: return "converged";
-    case ReconstructionStatus::MaxIterations: return "max iterations";
-    case ReconstructionStatus::LineSearchFailed: return "line search failed";
+    case ReconstructionStatus::Converged:
+      return "converged";
+    case ReconstructionStatus::MaxIterations:
+      return "max iterations";
+    case ReconstructionStatus::LineSearchFailed:
+      return "line search failed";
   }
   return "unknown";
 }
@@ -172,8 +173,8 @@ double scale_about_centroid(Vertices& V, double current_scale, double target_sca
   if (!(current_scale > 0) || !(target_scale > 0) || !std::isfinite(current_scale) ||
       !std::isfinite(target_scale))
     throw InvalidInput("scale_about_centroid: scales must be positive and finite (current " +
-                       std::to_string(current_scale) + ", target " +
-                       std::to_string(target_scale) + ")");
+                       std::to_string(current_scale) + ", target " + std::to_string(target_scale) +
+                       ")");
   const double factor = target_scale / current_scale;
   const Eigen::RowVector3d c = V.colwise().mean();
   V = ((V.rowwise() - c) * factor).rowwise() + c;
@@ -244,7 +245,11 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   res.V = start;
   const Eigen::RowVector3d centroid = start.colwise().mean();
   res.initial_energy = human_energy(start, topo, omega);
-  double energy = res.initial_energy;
+  // Rounding floor: a residual below 1e-10 mean edge lengths per vertex is exact in double
+  // precision; there is nothing to minimise (and a line search would only fail on noise).
+  const double ell = mean_edge_length(start, topo.faces());
+  const double floor_energy = 1e-20 * ell * ell * static_cast<double>(start.rows());
+  double energy = res.initial_energy <= floor_energy ? 0.0 : res.initial_energy;
 
   if (opt.method != ReconstructionMethod::QuasiNewton && energy > 0)
     res.fixed_frame_iterations = fixed_frame_iterations(res.V, topo, omega, opt, energy);
@@ -254,7 +259,6 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     // divide by the start energy, so the tolerances are relative and independent of units.
     // The objective remembers the best point it evaluated (the answer if a line search throws).
     const Eigen::Index n = start.rows();
-    const double ell = mean_edge_length(start, topo.faces());
     const Vertices omega_n = omega / ell;
     NormalisedObjective obj(topo, omega_n);
     // Normalised by the original start's energy and gradient (not by those of the fixed-frame
@@ -284,10 +288,14 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
                        ? ReconstructionStatus::MaxIterations
                        : ReconstructionStatus::Converged;
     } catch (const std::exception& e) {
-      // LBFGS++ throws when the line search cannot make progress (typically at the rounding
-      // floor of E_human); the best point seen is kept.
-      res.status = ReconstructionStatus::LineSearchFailed;
-      res.message = e.what();
+      // LBFGS++ throws when the line search cannot make progress; the best point seen is kept.
+      // At the rounding floor of E_human that is convergence, elsewhere a failure.
+      if (obj.best * res.initial_energy <= floor_energy) {
+        res.status = ReconstructionStatus::Converged;
+      } else {
+        res.status = ReconstructionStatus::LineSearchFailed;
+        res.message = e.what();
+      }
     }
     const Vertices Vb = Eigen::Map<const Vertices>(obj.best_x.data(), n, 3);
     res.V = (Vb * ell).rowwise() + centroid;
@@ -303,8 +311,8 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream msg;
   msg << "E_human " << res.initial_energy << " -> " << res.final_energy << " m², "
-      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations
-      << " L-BFGS iterations, " << to_string(res.status);
+      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations << " L-BFGS iterations, "
+      << to_string(res.status);
   if (!res.message.empty()) msg << " (" << res.message << ")";
   res.message = msg.str();
   return res;

@@ -19,8 +19,8 @@ ShapeSpace train_shape_space(Eigen::MatrixXd X, const ShapeSpaceOptions& options
   if (options.scale_weight < 0 || !std::isfinite(options.scale_weight))
     throw InvalidInput("train_shape_space: scale_weight must be >= 0 (0 = automatic)");
   const Eigen::Index k = X.rows(), d = X.cols();
-  if (k < 2) throw InvalidInput("train_shape_space: need at least 2 meshes, got " +
-                                std::to_string(k));
+  if (k < 2)
+    throw InvalidInput("train_shape_space: need at least 2 meshes, got " + std::to_string(k));
   if (d < 4 || (d - 1) % 3 != 0)
     throw InvalidInput("train_shape_space: a feature vector has length " + std::to_string(d) +
                        ", expected 3·#V + 1");
@@ -72,9 +72,8 @@ ShapeSpace train_shape_space(Eigen::MatrixXd X, const ShapeSpaceOptions& options
   return S;
 }
 
-ShapeSpace train_shape_space(const std::vector<Vertices>& meshes,
-                             const std::vector<double>& scales, const LaplaceTopology& topo,
-                             const ShapeSpaceOptions& options) {
+ShapeSpace train_shape_space(const std::vector<Vertices>& meshes, const std::vector<double>& scales,
+                             const LaplaceTopology& topo, const ShapeSpaceOptions& options) {
   if (meshes.size() != scales.size())
     throw InvalidInput("train_shape_space: " + std::to_string(meshes.size()) + " meshes but " +
                        std::to_string(scales.size()) + " scales");
@@ -122,8 +121,8 @@ void ShapeSpace::reconstruct(const Eigen::VectorXd& z, Vertices& omega, double& 
 
 double mahalanobis_squared(const Eigen::VectorXd& z, const Eigen::VectorXd& variances) {
   if (z.size() != variances.size())
-    throw InvalidInput("mahalanobis_squared: " + std::to_string(z.size()) +
-                       " coefficients but " + std::to_string(variances.size()) + " variances");
+    throw InvalidInput("mahalanobis_squared: " + std::to_string(z.size()) + " coefficients but " +
+                       std::to_string(variances.size()) + " variances");
   if (variances.size() > 0 && !(variances.minCoeff() > 0))
     throw InvalidInput("mahalanobis_squared: variances must be positive");
   return (z.array().square() / variances.array()).sum();

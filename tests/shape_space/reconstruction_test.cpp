@@ -14,16 +14,8 @@
 namespace bodyshape {
 namespace {
 
-/// Max distance between corresponding vertices after the best rigid alignment (Kabsch).
 double rigid_aligned_error(const Vertices& A, const Vertices& B) {
-  const Eigen::RowVector3d ca = A.colwise().mean(), cb = B.colwise().mean();
-  const Eigen::MatrixX3d a = A.rowwise() - ca, b = B.rowwise() - cb;
-  const Eigen::Matrix3d H = a.transpose() * b;
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
-  const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();  // b ≈ R a
-  return ((a * R.transpose()) - b).rowwise().norm().maxCoeff();
+  return testing::rigid_aligned_distances(A, B).maxCoeff();
 }
 
 TEST(HumanEnergy, GradientMatchesFiniteDifferences) {
@@ -32,8 +24,8 @@ TEST(HumanEnergy, GradientMatchesFiniteDifferences) {
   const Mesh sphere = icosphere(1.0, 2);
   const LaplaceTopology topo(sphere.F, sphere.V.rows());
   const Vertices V = testing::bend(testing::limb_shape(sphere.V, 0.3, 0.25, 0.6, 0.2), 0.5, 0.3);
-  const Vertices omega = laplace_coordinates(
-      testing::limb_shape(sphere.V, 0.35, 0.2, 0.5, -0.1), topo);
+  const Vertices omega =
+      laplace_coordinates(testing::limb_shape(sphere.V, 0.35, 0.2, 0.5, -0.1), topo);
   Vertices G;
   const double e = human_energy(V, topo, omega, &G);
   EXPECT_GT(e, 0);
@@ -47,16 +39,15 @@ TEST(HumanEnergy, GradientMatchesFiniteDifferences) {
       Vertices Vp = V, Vm = V;
       Vp(i, c) += h;
       Vm(i, c) -= h;
-      const double fd =
-          (human_energy(Vp, topo, omega) - human_energy(Vm, topo, omega)) / (2 * h);
+      const double fd = (human_energy(Vp, topo, omega) - human_energy(Vm, topo, omega)) / (2 * h);
       max_rel = std::max(max_rel, std::abs(fd - G(i, c)) / (G.cwiseAbs().maxCoeff()));
     }
   }
   EXPECT_LT(max_rel, 1e-6) << "largest FD discrepancy relative to max |gradient|";
   // Directional derivative along a random direction: checks all entries at once.
   Vertices D = Vertices::Random(V.rows(), 3);
-  const double fd = (human_energy(V + h * D, topo, omega) - human_energy(V - h * D, topo, omega)) /
-                    (2 * h);
+  const double fd =
+      (human_energy(V + h * D, topo, omega) - human_energy(V - h * D, topo, omega)) / (2 * h);
   const double an = (G.array() * D.array()).sum();
   EXPECT_NEAR(fd, an, 1e-6 * std::abs(an));
 }
@@ -81,35 +72,139 @@ TEST(HumanEnergy, ZeroAtOwnCoordinatesAndRigidInvariant) {
 namespace bodyshape {
 namespace {
 
-struct Case {
+struct Start {
   const char* name;
-  ReconstructionMethod method;
+  Vertices V;
 };
 
-TEST(Reconstruction, Explore) {
-  const Mesh sphere = icosphere(1.0, 3);
-  const LaplaceTopology topo(sphere.F, sphere.V.rows());
-  const Vertices V = testing::limb_shape(sphere.V, 0.12, 0.1, 0.5, 0.15);
+/// Reconstruction from a mesh's own coordinates returns the mesh up to a rigid motion, from
+/// starts of three kinds, with every method.
+TEST(Reconstruction, OwnCoordinatesReturnTheMesh) {
+  const Mesh templ = icosphere(1.0, 3);
+  const LaplaceTopology topo(templ.F, templ.V.rows());
+  const Vertices V = testing::limb_shape(templ.V, 0.12, 0.1, 0.5, 0.15);
   const Vertices omega = laplace_coordinates(V, topo);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> N(0, 1);
   Vertices noisy = V;
   for (Eigen::Index i = 0; i < V.rows(); ++i)
-    for (int c = 0; c < 3; ++c) noisy(i, c) += 0.003 * N(rng);
-  const Vertices bent = testing::bend(V, 0.6, 0.15);
-  const Vertices other = testing::limb_shape(sphere.V, 0.14, 0.09, 0.45, 0.0);
-  for (const auto& [sname, start] : std::vector<std::pair<const char*, Vertices>>{
-           {"noisy", noisy}, {"bent", bent}, {"other", other}}) {
-    for (const Case& c : {Case{"qn", ReconstructionMethod::QuasiNewton},
-                          Case{"ff", ReconstructionMethod::FixedFrame},
-                          Case{"ff+qn", ReconstructionMethod::FixedFrameThenQuasiNewton}}) {
+    for (int c = 0; c < 3; ++c) noisy(i, c) += 0.003 * N(rng);  // 3 mm noise
+  const std::vector<Start> starts{
+      {"noisy", noisy},
+      {"bent", testing::rigid_motion(testing::bend(V, 0.6, 0.15), {0, 1, 1}, 0.5, {1, 2, 3})},
+      {"other shape", testing::limb_shape(templ.V, 0.14, 0.09, 0.45, 0.0)}};
+  for (const Start& st : starts) {
+    for (const ReconstructionMethod m :
+         {ReconstructionMethod::QuasiNewton, ReconstructionMethod::FixedFrame,
+          ReconstructionMethod::FixedFrameThenQuasiNewton}) {
       ReconstructionOptions o;
-      o.method = c.method;
-      const auto r = reconstruct_from_coordinates(start, topo, omega, o);
-      std::printf("%s %s: err %.3g mm, %s, %.3f s\n", sname, c.name,
-                  1e3 * rigid_aligned_error(r.V, V), r.message.c_str(), r.seconds);
+      o.method = m;
+      const ReconstructionResult r = reconstruct_from_coordinates(st.V, topo, omega, o);
+      const double err = rigid_aligned_error(r.V, V);
+      std::printf("start %-11s method %d: max error %.2e mm, %s, %.3f s\n", st.name,
+                  static_cast<int>(m), 1e3 * err, r.message.c_str(), r.seconds);
+      EXPECT_LT(err, 1e-5) << st.name << " " << static_cast<int>(m);  // 0.01 mm
+      EXPECT_LT(r.final_energy, 1e-9 * r.initial_energy);
+      EXPECT_NE(r.status, ReconstructionStatus::MaxIterations);
+      // The centroid of the start is kept (translation null space).
+      EXPECT_LT((r.V.colwise().mean() - st.V.colwise().mean()).norm(), 1e-12);
     }
   }
+}
+
+/// E_human is invariant to rigid motions, so the reconstruction keeps the start's placement: the
+/// result lies where the target shape placed like the start lies, without any alignment.
+/// Also measures (prints) how far a bent start drifts towards the posture encoded in ω, which
+/// the paper's "started from T_i so the posture is kept" does not exclude: ω averaged over
+/// symmetric bends encodes the straight posture, and E_human's minimiser is straight.
+TEST(Reconstruction, KeepsThePlacementOfTheStart) {
+  const Mesh templ = testing::limb_template(16, 24);
+  const LaplaceTopology topo(templ.F, templ.V.rows());
+  const Vertices A = testing::limb_shape(templ.V, 0.07, 0.06, 0.6, 0.15);
+  const Vertices B = testing::limb_shape(templ.V, 0.06, 0.05, 0.65, -0.05);
+  const Eigen::Vector3d axis(1, 2, 0.5), t(0.3, -0.2, 1.0);
+  const double angle = 2.0;
+  const Vertices start = testing::rigid_motion(A, axis, angle, t);
+  const Vertices goal = testing::rigid_motion(B, axis, angle, t);
+  const ReconstructionResult r =
+      reconstruct_from_coordinates(start, topo, laplace_coordinates(B, topo));
+  const double unaligned = (r.V - goal).rowwise().norm().mean();
+  const double moved = (goal - B).rowwise().norm().mean();
+  std::printf(
+      "placement kept: mean distance %.3f mm to the target placed like the start (the "
+      "rigid motion moves it by %.0f mm)\n",
+      1e3 * unaligned, 1e3 * moved);
+  EXPECT_LT(unaligned, 0.005 * moved);
+
+  Vertices omega = Vertices::Zero(A.rows(), 3);
+  const std::vector<double> angles{-0.6, -0.3, 0.0, 0.3, 0.6};
+  for (double a : angles) omega += laplace_coordinates(testing::bend(B, a, 0.2), topo);
+  omega /= static_cast<double>(angles.size());
+  const Vertices bent = testing::bend(A, 0.6, 0.2);
+  for (const ReconstructionMethod m :
+       {ReconstructionMethod::QuasiNewton, ReconstructionMethod::FixedFrame,
+        ReconstructionMethod::FixedFrameThenQuasiNewton}) {
+    const ReconstructionResult q = reconstruct_from_coordinates(bent, topo, omega, {.method = m});
+    std::printf(
+        "posture drift (method %d): mean distance to B bent like the start %.2f mm, to B "
+        "straight %.2f mm (%s)\n",
+        static_cast<int>(m),
+        1e3 * testing::rigid_aligned_distances(q.V, testing::bend(B, 0.6, 0.2)).mean(),
+        1e3 * testing::rigid_aligned_distances(q.V, B).mean(), q.message.c_str());
+  }
+}
+
+TEST(Reconstruction, ScalesToTheTargetAboutTheCentroid) {
+  const Mesh templ = testing::limb_template(12, 16);
+  const LaplaceTopology topo(templ.F, templ.V.rows());
+  const Vertices V = testing::limb_shape(templ.V, 0.07, 0.06, 0.6, 0.15);
+  const Vertices omega = laplace_coordinates(V, topo);
+  ReconstructionOptions o;
+  o.target_scale = 1.2 * testing::proxy_scale(V, templ.F);
+  int calls = 0;
+  o.average_geodesic_distance = [&](const Vertices& W, const Faces& F) {
+    ++calls;
+    return testing::proxy_scale(W, F);
+  };
+  const Vertices start = testing::bend(V, 0.3, 0.2);
+  const ReconstructionResult r = reconstruct_from_coordinates(start, topo, omega, o);
+  EXPECT_EQ(calls, 1);
+  EXPECT_NEAR(testing::proxy_scale(r.V, templ.F), o.target_scale, 1e-9);
+  EXPECT_NEAR(r.scale_factor, 1.2, 1e-4);
+  EXPECT_LT((r.V.colwise().mean() - start.colwise().mean()).norm(), 1e-12);
+  Vertices W = V;
+  EXPECT_NEAR(scale_about_centroid(W, 2.0, 3.0), 1.5, 1e-15);
+  const Eigen::RowVector3d c = V.colwise().mean();
+  const Vertices expected = ((V.rowwise() - c) * 1.5).rowwise() + c;
+  EXPECT_LT((W - expected).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_THROW(scale_about_centroid(W, 0.0, 1.0), InvalidInput);
+}
+
+TEST(Reconstruction, StatusAndBadInput) {
+  const Mesh templ = testing::limb_template(12, 16);
+  const LaplaceTopology topo(templ.F, templ.V.rows());
+  const Vertices V = testing::limb_shape(templ.V, 0.07, 0.06, 0.6, 0.15);
+  const Vertices omega = laplace_coordinates(V, topo);
+  ReconstructionOptions o;
+  o.max_iterations = 3;
+  const ReconstructionResult r =
+      reconstruct_from_coordinates(testing::bend(V, 0.5, 0.2), topo, omega, o);
+  EXPECT_EQ(r.status, ReconstructionStatus::MaxIterations);
+  EXPECT_EQ(r.iterations, 3);
+  EXPECT_LT(r.final_energy, r.initial_energy);
+  EXPECT_STREQ(to_string(r.status), "max iterations");
+  EXPECT_THROW(reconstruct_from_coordinates(V.topRows(10), topo, omega), InvalidInput);
+  EXPECT_THROW(reconstruct_from_coordinates(V, topo, omega.topRows(10)), InvalidInput);
+  ReconstructionOptions no_callback;
+  no_callback.target_scale = 1.0;
+  EXPECT_THROW(reconstruct_from_coordinates(V, topo, omega, no_callback), InvalidInput);
+  ReconstructionOptions bad;
+  bad.history = 0;
+  EXPECT_THROW(reconstruct_from_coordinates(V, topo, omega, bad), InvalidInput);
+  // Already at the minimum: nothing to do, converged.
+  const ReconstructionResult same = reconstruct_from_coordinates(V, topo, omega);
+  EXPECT_EQ(same.status, ReconstructionStatus::Converged);
+  EXPECT_LT(testing::rigid_aligned_distances(same.V, V).maxCoeff(), 1e-12);
 }
 
 }  // namespace

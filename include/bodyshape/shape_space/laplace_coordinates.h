@@ -2,13 +2,14 @@
 // per-vertex shape descriptor the shape space is built on.
 //
 // For vertex v_j with one-ring N1(j) the combinatorial Laplace offset is
-//   Δ_j = v_j − (1/deg j) Σ_{k∈N1(j)} v_k                                        (paper §4.2, eq. 1)
+//   Δ_j = v_j − (1/deg j) Σ_{k∈N1(j)} v_k                                        (paper §4.2, eq.
+//   1)
 // and it is expressed in the local orthonormal frame
 //   f1 = n_j                          (unit area-weighted vertex normal, see below)
 //   f2 = normalise(e − (e·n_j) n_j),  e = v_k − v_j with k the fixed "first neighbour" of j
 //   f3 = f1 × f2
-// as ω_j = (Δ_j·f1, Δ_j·f2, Δ_j·f3), so Δ_j = Σ_c ω_j^c f_c(v_j)                  (paper §4.2, eq. 2)
-// which is invariant to rigid motions of the one-ring of v_j.
+// as ω_j = (Δ_j·f1, Δ_j·f2, Δ_j·f3), so Δ_j = Σ_c ω_j^c f_c(v_j)                  (paper §4.2, eq.
+// 2) which is invariant to rigid motions of the one-ring of v_j.
 //
 // The vertex normal is n_j = N_j/‖N_j‖ with N_j = Σ_{f∋j} (p1 − p0) × (p2 − p0): the mean of the
 // incident face normals weighted by face area (the cross product carries twice the area). This is

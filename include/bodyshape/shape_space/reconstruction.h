@@ -45,9 +45,9 @@ enum class ReconstructionMethod {
 };
 
 enum class ReconstructionStatus {
-  Converged,          ///< gradient or energy-change tolerance reached
-  MaxIterations,      ///< the iteration limit was reached first
-  LineSearchFailed,   ///< the L-BFGS line search could not decrease E_human any further
+  Converged,         ///< gradient or energy-change tolerance reached
+  MaxIterations,     ///< the iteration limit was reached first
+  LineSearchFailed,  ///< the L-BFGS line search could not decrease E_human any further
 };
 
 const char* to_string(ReconstructionStatus status);
@@ -61,8 +61,9 @@ struct ReconstructionOptions {
   /// L-BFGS stops when ‖∇E‖ ≤ gradient_tolerance · ‖∇E(T_i)‖.
   double gradient_tolerance = 1e-9;
   /// L-BFGS also stops when E decreased by less than energy_tolerance · E(T_i) over the last
-  /// 10 iterations (0 disables the test).
-  double energy_tolerance = 1e-14;
+  /// 10 iterations (0 disables the test). This is the test that ends a minimisation whose
+  /// minimum is not zero (ω from a point of the shape space rather than from a mesh).
+  double energy_tolerance = 1e-12;
   /// Fixed-frame iterations: maximum outer iterations, and stop when E_human decreases by less
   /// than fixed_frame_tolerance (relative) in one iteration.
   int max_fixed_frame_iterations = 50;
@@ -88,7 +89,6 @@ struct ReconstructionResult {
   double scale_factor = 1;         ///< factor applied about the centroid (1 if not scaled)
   double seconds = 0;              ///< wall time
   std::string message;             ///< one line: method, status, energies
-
 };
 
 /// Deforms `start` (#V by 3, the mesh T_i in the topology `topo`) so that its localised Laplace

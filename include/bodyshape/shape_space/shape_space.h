@@ -63,9 +63,8 @@ struct ShapeSpace {
 ShapeSpace train_shape_space(Eigen::MatrixXd features, const ShapeSpaceOptions& options = {});
 
 /// Convenience: encodes every mesh (all #V by 3 in `topo`) with its scale and trains.
-ShapeSpace train_shape_space(const std::vector<Vertices>& meshes,
-                             const std::vector<double>& scales, const LaplaceTopology& topo,
-                             const ShapeSpaceOptions& options = {});
+ShapeSpace train_shape_space(const std::vector<Vertices>& meshes, const std::vector<double>& scales,
+                             const LaplaceTopology& topo, const ShapeSpaceOptions& options = {});
 
 /// Squared Mahalanobis norm zᵀ Σ⁻¹ z = Σ_i z_i²/σ_i² (Σ diagonal in PCA coordinates).
 double mahalanobis_squared(const Eigen::VectorXd& z, const Eigen::VectorXd& variances);
