@@ -49,6 +49,27 @@ LaplaceTopology::LaplaceTopology(const Faces& F, Eigen::Index num_vertices) {
   to_compressed(rev, first_of_start_, first_of_index_);
 }
 
+LaplaceTopology::LaplaceTopology(const Faces& F, const Vertices& template_V) {
+  build(F, template_V.rows());
+  first_neighbor_.resize(template_V.rows());
+  for (Eigen::Index j = 0; j < template_V.rows(); ++j) {
+    int best = ring_index_[ring_start_[j]];
+    double best_len = -1;
+    for (int a = ring_start_[j]; a < ring_start_[j + 1]; ++a) {
+      const double len = (template_V.row(ring_index_[a]) - template_V.row(j)).squaredNorm();
+      if (len > best_len) {  // strict: ties keep the smaller index (rings are ascending)
+        best_len = len;
+        best = ring_index_[a];
+      }
+    }
+    first_neighbor_[j] = best;
+  }
+  std::vector<std::vector<int>> rev(template_V.rows());
+  for (Eigen::Index j = 0; j < template_V.rows(); ++j)
+    rev[first_neighbor_[j]].push_back(static_cast<int>(j));
+  to_compressed(rev, first_of_start_, first_of_index_);
+}
+
 LaplaceTopology::LaplaceTopology(const Faces& F, Eigen::Index num_vertices,
                                  std::vector<int> first_neighbor) {
   build(F, num_vertices);

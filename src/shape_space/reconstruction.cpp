@@ -135,8 +135,10 @@ struct NormalisedObjective {
   Vertices V, G;
   double best = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_x;
+  int evaluations = 0;
 
   double operator()(const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
+    ++evaluations;
     V = Eigen::Map<const Vertices>(x.data(), n, 3);
     const double e = energy(V, &G) * inv_e0;
     grad = Eigen::Map<const Eigen::VectorXd>(G.data(), 3 * n) * inv_e0;
@@ -275,28 +277,48 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     param.epsilon_rel = 0;
     param.past = opt.energy_tolerance > 0 ? 10 : 0;
     param.delta = opt.energy_tolerance;
-    param.max_iterations = opt.max_iterations;
     param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
     param.max_linesearch = 40;
     LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
-    double fx = 0;
-    try {
-      res.iterations = solver.minimize(obj, x, fx);
-      Eigen::VectorXd g(3 * n);
-      obj(x, g);
-      res.status = (res.iterations >= opt.max_iterations && g.norm() > param.epsilon)
-                       ? ReconstructionStatus::MaxIterations
-                       : ReconstructionStatus::Converged;
-    } catch (const std::exception& e) {
-      // LBFGS++ throws when the line search cannot make progress; the best point seen is kept.
-      // At the rounding floor of E_human that is convergence, elsewhere a failure.
-      if (obj.best * res.initial_energy <= floor_energy) {
-        res.status = ReconstructionStatus::Converged;
-      } else {
-        res.status = ReconstructionStatus::LineSearchFailed;
-        res.message = e.what();
+    // L-BFGS in chunks of kChunk iterations, each restarted from the best point so far. LBFGS++
+    // has no callback, so this is how the iterations are counted and how a failed line search
+    // (E_human is not convex: on a rough start a quasi-Newton direction can fail to descend)
+    // becomes a restart with steepest descent instead of the end. The restart drops the
+    // curvature history once per chunk, which costs little against kChunk ≫ history.
+    constexpr int kChunk = 100;
+    res.status = ReconstructionStatus::MaxIterations;
+    Eigen::VectorXd g(3 * n);
+    int failures = 0;
+    // Each L-BFGS iteration costs one to a few evaluations; a hard cap on evaluations also bounds
+    // chunks that end in an exception (whose iterations LBFGS++ does not report).
+    while (res.iterations < opt.max_iterations && obj.evaluations < 20 * opt.max_iterations) {
+      param.max_iterations = std::min(kChunk, opt.max_iterations - res.iterations);
+      const double before = obj.best;
+      double fx = 0;
+      try {
+        const int k = solver.minimize(obj, x, fx);
+        res.iterations += k;
+        obj(x, g);
+        if (g.norm() <= param.epsilon || k < param.max_iterations) {
+          res.status = ReconstructionStatus::Converged;  // gradient or energy-change test
+          break;
+        }
+      } catch (const std::exception& e) {
+        // x is at a trial point; continue from the best point, unless nothing was gained.
+        x = obj.best_x;
+        res.iterations += 1;
+        if (obj.best * res.initial_energy <= floor_energy) {
+          res.status = ReconstructionStatus::Converged;  // rounding floor: nothing left to gain
+          break;
+        }
+        if (!(obj.best < before) || ++failures > 20) {
+          res.status = ReconstructionStatus::LineSearchFailed;
+          res.message = e.what();
+          break;
+        }
       }
     }
+    res.evaluations = obj.evaluations;
     const Vertices Vb = Eigen::Map<const Vertices>(obj.best_x.data(), n, 3);
     res.V = (Vb * ell).rowwise() + centroid;
   }
@@ -311,8 +333,8 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream msg;
   msg << "E_human " << res.initial_energy << " -> " << res.final_energy << " m², "
-      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations << " L-BFGS iterations, "
-      << to_string(res.status);
+      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations << " L-BFGS iterations ("
+      << res.evaluations << " evaluations), " << to_string(res.status);
   if (!res.message.empty()) msg << " (" << res.message << ")";
   res.message = msg.str();
   return res;

@@ -40,6 +40,13 @@ class LaplaceTopology {
   /// range or a vertex has no neighbour (the Laplacian is undefined there).
   LaplaceTopology(const Faces& F, Eigen::Index num_vertices);
 
+  /// As above, but the first neighbour of j is the neighbour with the longest edge in the template
+  /// mesh `template_V` (#V by 3; ties: smallest index). Preferred for real templates: f2 turns
+  /// by about ‖Δ_j‖/‖v_k − v_j‖ per unit of tangential displacement, so on a short first edge
+  /// (1 mm at the fingers of the MakeHuman body, where ‖Δ‖ reaches 3 mm) the frame is unstable
+  /// and the fixed-frame iteration diverges; the longest edge is never shorter than ‖Δ_j‖.
+  LaplaceTopology(const Faces& F, const Vertices& template_V);
+
   /// As above with a stored first-neighbour choice (#V entries, e.g. read from a model file);
   /// throws InvalidInput if first_neighbor[j] is not a one-ring neighbour of j.
   LaplaceTopology(const Faces& F, Eigen::Index num_vertices, std::vector<int> first_neighbor);

@@ -82,7 +82,9 @@ struct ReconstructionOptions {
 struct ReconstructionResult {
   Vertices V;  ///< #V by 3 reconstructed vertices (metres)
   ReconstructionStatus status = ReconstructionStatus::Converged;
-  int iterations = 0;              ///< L-BFGS iterations
+  int iterations = 0;              ///< L-BFGS iterations (a run ending in a failed line search
+                                   ///< counts one; see `evaluations`)
+  int evaluations = 0;             ///< evaluations of E_human and its gradient by L-BFGS
   int fixed_frame_iterations = 0;  ///< outer fixed-frame iterations
   double initial_energy = 0;       ///< E_human at the start mesh, m²
   double final_energy = 0;         ///< E_human at the result before scaling, m²
