@@ -26,9 +26,12 @@ const Mesh& body() {
   return m;
 }
 
-const LaplaceTopology& topology() {
-  static const LaplaceTopology t(body().F, body().V.rows());
-  return t;
+/// Arg-selectable first-neighbour rule: smallest index (paper's "arbitrary but fixed") or the
+/// template's longest edge (the more stable frame, see LaplaceTopology).
+const LaplaceTopology& topology(bool longest_edge = false) {
+  static const LaplaceTopology smallest(body().F, body().V.rows());
+  static const LaplaceTopology longest(body().F, body().V);
+  return longest_edge ? longest : smallest;
 }
 
 /// A smooth random variant of the body (per-axis stretch fields), deterministic in `seed`.
@@ -95,14 +98,16 @@ void BM_Project(benchmark::State& state) {
 BENCHMARK(BM_Project)->Unit(benchmark::kMillisecond);
 
 /// E_human reconstruction: start from one variant, target coordinates of another (a 13 380
-/// vertex restriction step). Arg: 0 quasi-Newton (paper), 1 fixed-frame, 2 fixed-frame + QN.
+/// vertex restriction step). Args: method (0 quasi-Newton = paper, 1 fixed-frame, 2 fixed-frame
+/// then quasi-Newton), first neighbour (0 smallest index, 1 longest template edge).
 void BM_Reconstruct(benchmark::State& state) {
-  const Vertices omega = laplace_coordinates(variant(1), topology());
+  const LaplaceTopology& topo = topology(state.range(1) != 0);
+  const Vertices omega = laplace_coordinates(variant(1), topo);
   const Vertices start = variant(2);
   ReconstructionOptions o;
   o.method = static_cast<ReconstructionMethod>(state.range(0));
   ReconstructionResult r;
-  for (auto _ : state) r = reconstruct_from_coordinates(start, topology(), omega, o);
+  for (auto _ : state) r = reconstruct_from_coordinates(start, topo, omega, o);
   const Eigen::RowVector3d c = r.V.colwise().mean();
   state.counters["E0"] = r.initial_energy;
   state.counters["E"] = r.final_energy;
@@ -112,7 +117,10 @@ void BM_Reconstruct(benchmark::State& state) {
   (void)c;
   state.SetLabel(r.message);
 }
-BENCHMARK(BM_Reconstruct)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Reconstruct)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace bodyshape

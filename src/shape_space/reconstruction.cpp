@@ -11,6 +11,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/shape_space/shape_space.h"
 #include "shape_space/frame_math.h"
 
 namespace bodyshape {
@@ -337,6 +338,32 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
       << res.evaluations << " evaluations), " << to_string(res.status);
   if (!res.message.empty()) msg << " (" << res.message << ")";
   res.message = msg.str();
+  return res;
+}
+
+RestrictionResult restrict_to_shape_space(
+    const ShapeSpace& space, const LaplaceTopology& topo, const std::vector<Vertices>& frames,
+    const std::function<double(const Vertices&, const Faces&)>& average_geodesic_distance,
+    const RestrictionOptions& options) {
+  if (frames.empty()) throw InvalidInput("restrict_to_shape_space: no frames");
+  if (!average_geodesic_distance)
+    throw InvalidInput("restrict_to_shape_space: average_geodesic_distance is not set");
+  if (space.num_vertices() != topo.num_vertices())
+    throw InvalidInput("restrict_to_shape_space: the shape space has " +
+                       std::to_string(space.num_vertices()) + " vertices, the topology " +
+                       std::to_string(topo.num_vertices()));
+  RestrictionResult res;
+  for (const Vertices& T : frames)
+    res.projections.push_back(space.project(T, topo, average_geodesic_distance(T, topo.faces())));
+  res.mean = mean_of_projections(res.projections, options.confidence);
+  res.z = bound_to_ellipsoid(res.mean, space.variances, options.bound, &res.bounded);
+  Vertices omega;
+  space.reconstruct(res.z, omega, res.scale);
+  ReconstructionOptions ro = options.reconstruction;
+  ro.target_scale = res.scale;
+  ro.average_geodesic_distance = average_geodesic_distance;
+  for (const Vertices& T : frames)
+    res.frames.push_back(reconstruct_from_coordinates(T, topo, omega, ro));
   return res;
 }
 

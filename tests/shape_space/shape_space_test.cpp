@@ -239,5 +239,51 @@ TEST(ShapeSpace, HeldOutErrorShrinksWithVarianceKept) {
   EXPECT_LT(mesh_err.back(), 0.003);  // 3 mm on a 80 cm limb
 }
 
+TEST(ShapeSpace, RestrictionProjectsAveragesBoundsAndRescales) {
+  // Paper §5.4 on a held-out subject in 3 postures, each frame "dressed" by a different smooth
+  // bulge (what clothing does to T_i).
+  const testing::LimbDatabase db = testing::limb_database(10, 3, 0.6, 0.2, 21);
+  const testing::LimbDatabase held = testing::limb_database(1, 3, 0.6, 0.2, 77);
+  const LaplaceTopology topo(db.templ.F, db.templ.V.rows());
+  const ShapeSpace S = train_shape_space(db.meshes, db.scales, topo);
+  std::vector<Vertices> frames = held.meshes;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const Eigen::RowVector3d c = frames[i].colwise().mean();
+    for (Eigen::Index v = 0; v < frames[i].rows(); ++v) {
+      const double z = db.templ.V(v, 2);  // template height −0.5..0.5
+      const double bulge =
+          0.1 * std::exp(-std::pow(z - 0.3 * (static_cast<double>(i) - 1), 2) / 0.01);
+      frames[i].row(v) = c + (1 + bulge) * (frames[i].row(v) - c);
+    }
+  }
+  RestrictionOptions opt;
+  opt.confidence = {1.0, 2.0, 1.0};
+  opt.reconstruction.max_iterations = 300;
+  const RestrictionResult r = restrict_to_shape_space(S, topo, frames, testing::proxy_scale, opt);
+  ASSERT_EQ(r.frames.size(), 3u);
+  EXPECT_LT((r.mean - mean_of_projections(r.projections, opt.confidence)).norm(), 1e-15);
+  EXPECT_LE(mahalanobis_squared(r.z, S.variances), 9.0 + 1e-9);
+  double before = 0, after = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_NEAR(testing::proxy_scale(r.frames[i].V, topo.faces()), r.scale, 1e-9);
+    before += (r.projections[i] - r.mean).norm();
+    after += (S.project(r.frames[i].V, topo, r.scale) - r.z).norm();
+  }
+  std::printf(
+      "restriction: mean distance of the frames' projections to z %.4g before, %.4g "
+      "after (bounded: %d)\n",
+      before / 3, after / 3, static_cast<int>(r.bounded));
+  // Measured, not bounded: after 300 L-BFGS iterations on this coarse cylinder E_human is not at
+  // its minimum and ω(z) is not exactly realisable, so the results' projections are not z.
+  for (const ReconstructionResult& f : r.frames) EXPECT_LT(f.final_energy, f.initial_energy);
+  // A tight bound moves the representative onto its ellipsoid.
+  RestrictionOptions tight = opt;
+  tight.bound = 1e-4;
+  const RestrictionResult b = restrict_to_shape_space(S, topo, frames, testing::proxy_scale, tight);
+  EXPECT_TRUE(b.bounded);
+  EXPECT_NEAR(mahalanobis_squared(b.z, S.variances), 1e-4, 1e-12);
+  EXPECT_THROW(restrict_to_shape_space(S, topo, {}, testing::proxy_scale), InvalidInput);
+}
+
 }  // namespace
 }  // namespace bodyshape

@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "bodyshape/mesh/mesh.h"
 #include "bodyshape/shape_space/laplace_coordinates.h"
@@ -31,6 +32,12 @@ namespace bodyshape {
 double human_energy(const Vertices& V, const LaplaceTopology& topo, const Vertices& omega,
                     Vertices* gradient = nullptr);
 
+/// Measured (tests/shape_space, bench/shape_space_bench.cpp): on small synthetic meshes the
+/// fixed-frame solve reaches E_human ≈ 1e-23 in ~0.02 s where L-BFGS needs ~1000 iterations, but
+/// on the 13 380-vertex MakeHuman body it is unstable (the frozen-frame map is expansive at
+/// small high-curvature features: fingers, toes, ears) and stalls after 3–5 iterations, while
+/// L-BFGS from T_i converges (noisy start: 0.30 → 0.02 mm). Hence the paper's quasi-Newton stays
+/// the default.
 enum class ReconstructionMethod {
   /// Paper §5.4: L-BFGS on E_human with the exact gradient, started from T_i.
   QuasiNewton,
@@ -105,5 +112,40 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
 /// Scales V about its centroid by target_scale / current_scale (DESIGN §5: "scale about the
 /// centroid so the average geodesic distance matches s"); returns the factor.
 double scale_about_centroid(Vertices& V, double current_scale, double target_scale);
+
+}  // namespace bodyshape
+
+namespace bodyshape {
+
+struct ShapeSpace;
+
+/// Options of the restriction step (paper §5.4) over all frames jointly.
+struct RestrictionOptions {
+  /// Squared Mahalanobis bound (DESIGN §5: three standard deviations, 9; see bound_to_ellipsoid).
+  double bound = 9.0;
+  /// Per-frame confidence weights of paper §5.4 (empty: plain mean of the projections).
+  std::vector<double> confidence;
+  /// Options of each E_human minimisation; target_scale and average_geodesic_distance are set by
+  /// restrict_to_shape_space.
+  ReconstructionOptions reconstruction;
+};
+
+struct RestrictionResult {
+  std::vector<Eigen::VectorXd> projections;  ///< z_i of every frame T_i
+  Eigen::VectorXd mean;                      ///< (weighted) mean of the projections
+  Eigen::VectorXd z;                         ///< the representative after the bound
+  bool bounded = false;                      ///< whether the bound moved the mean
+  double scale = 0;                          ///< s reconstructed from z (metres)
+  std::vector<ReconstructionResult> frames;  ///< every T_i deformed to ω(z), scaled to s
+};
+
+/// The restriction step of paper §5.4: project every frame T_i (#V by 3 each, topology `topo`)
+/// with its scale average_geodesic_distance(T_i), take the (confidence-weighted) mean, bound it
+/// to the ellipsoid, reconstruct ω and s, deform every T_i to ω by minimising E_human from T_i,
+/// and scale each about its centroid so that its average geodesic distance is s.
+RestrictionResult restrict_to_shape_space(
+    const ShapeSpace& space, const LaplaceTopology& topo, const std::vector<Vertices>& frames,
+    const std::function<double(const Vertices&, const Faces&)>& average_geodesic_distance,
+    const RestrictionOptions& options = {});
 
 }  // namespace bodyshape
