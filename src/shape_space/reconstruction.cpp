@@ -1,8 +1,8 @@
 // E_human (paper §5.4, eq. 8), its exact gradient, and its minimisation.
 #include "bodyshape/shape_space/reconstruction.h"
 
-#include <Eigen/SparseCholesky>
 #include <LBFGS.h>
+#include <Eigen/SparseCholesky>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -11,6 +11,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/shape_space/shape_space.h"
 #include "shape_space/frame_math.h"
 
 namespace bodyshape {
@@ -53,8 +54,7 @@ class HumanEnergy {
     for (Eigen::Index j = 0; j < n; ++j) {
       const detail::Frame fr = detail::vertex_frame(V, topo_, cross_, j);
       const double w1 = omega_(j, 0), w2 = omega_(j, 1), w3 = omega_(j, 2);
-      const Vec3 r =
-          detail::laplace_offset(V, topo_, j) - (w1 * fr.f1 + w2 * fr.f2 + w3 * fr.f3);
+      const Vec3 r = detail::laplace_offset(V, topo_, j) - (w1 * fr.f1 + w2 * fr.f2 + w3 * fr.f3);
       energy += r.squaredNorm();
       if (!grad) continue;
       const Vec3 g = 2.0 * r;
@@ -119,8 +119,7 @@ void check_inputs(const Vertices& start, const LaplaceTopology& topo, const Vert
                        " vertices, the topology " + std::to_string(topo.num_vertices()));
   if (omega.rows() != topo.num_vertices())
     throw InvalidInput(std::string(what) + ": omega has " + std::to_string(omega.rows()) +
-                       " rows, the topology " + std::to_string(topo.num_vertices()) +
-                       " vertices");
+                       " rows, the topology " + std::to_string(topo.num_vertices()) + " vertices");
   if (!start.allFinite()) throw InvalidInput(std::string(what) + ": the mesh is not finite");
   if (!omega.allFinite()) throw InvalidInput(std::string(what) + ": omega is not finite");
 }
@@ -137,8 +136,10 @@ struct NormalisedObjective {
   Vertices V, G;
   double best = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_x;
+  int evaluations = 0;
 
   double operator()(const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
+    ++evaluations;
     V = Eigen::Map<const Vertices>(x.data(), n, 3);
     const double e = energy(V, &G) * inv_e0;
     grad = Eigen::Map<const Eigen::VectorXd>(G.data(), 3 * n) * inv_e0;
@@ -154,9 +155,12 @@ struct NormalisedObjective {
 
 const char* to_string(ReconstructionStatus status) {
   switch (status) {
-    case ReconstructionStatus::Converged: return "converged";
-    case ReconstructionStatus::MaxIterations: return "max iterations";
-    case ReconstructionStatus::LineSearchFailed: return "line search failed";
+    case ReconstructionStatus::Converged:
+      return "converged";
+    case ReconstructionStatus::MaxIterations:
+      return "max iterations";
+    case ReconstructionStatus::LineSearchFailed:
+      return "line search failed";
   }
   return "unknown";
 }
@@ -172,8 +176,8 @@ double scale_about_centroid(Vertices& V, double current_scale, double target_sca
   if (!(current_scale > 0) || !(target_scale > 0) || !std::isfinite(current_scale) ||
       !std::isfinite(target_scale))
     throw InvalidInput("scale_about_centroid: scales must be positive and finite (current " +
-                       std::to_string(current_scale) + ", target " +
-                       std::to_string(target_scale) + ")");
+                       std::to_string(current_scale) + ", target " + std::to_string(target_scale) +
+                       ")");
   const double factor = target_scale / current_scale;
   const Eigen::RowVector3d c = V.colwise().mean();
   V = ((V.rowwise() - c) * factor).rowwise() + c;
@@ -244,7 +248,11 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   res.V = start;
   const Eigen::RowVector3d centroid = start.colwise().mean();
   res.initial_energy = human_energy(start, topo, omega);
-  double energy = res.initial_energy;
+  // Rounding floor: a residual below 1e-10 mean edge lengths per vertex is exact in double
+  // precision; there is nothing to minimise (and a line search would only fail on noise).
+  const double ell = mean_edge_length(start, topo.faces());
+  const double floor_energy = 1e-20 * ell * ell * static_cast<double>(start.rows());
+  double energy = res.initial_energy <= floor_energy ? 0.0 : res.initial_energy;
 
   if (opt.method != ReconstructionMethod::QuasiNewton && energy > 0)
     res.fixed_frame_iterations = fixed_frame_iterations(res.V, topo, omega, opt, energy);
@@ -254,7 +262,6 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     // divide by the start energy, so the tolerances are relative and independent of units.
     // The objective remembers the best point it evaluated (the answer if a line search throws).
     const Eigen::Index n = start.rows();
-    const double ell = mean_edge_length(start, topo.faces());
     const Vertices omega_n = omega / ell;
     NormalisedObjective obj(topo, omega_n);
     // Normalised by the original start's energy and gradient (not by those of the fixed-frame
@@ -271,24 +278,48 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     param.epsilon_rel = 0;
     param.past = opt.energy_tolerance > 0 ? 10 : 0;
     param.delta = opt.energy_tolerance;
-    param.max_iterations = opt.max_iterations;
     param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
     param.max_linesearch = 40;
     LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
-    double fx = 0;
-    try {
-      res.iterations = solver.minimize(obj, x, fx);
-      Eigen::VectorXd g(3 * n);
-      obj(x, g);
-      res.status = (res.iterations >= opt.max_iterations && g.norm() > param.epsilon)
-                       ? ReconstructionStatus::MaxIterations
-                       : ReconstructionStatus::Converged;
-    } catch (const std::exception& e) {
-      // LBFGS++ throws when the line search cannot make progress (typically at the rounding
-      // floor of E_human); the best point seen is kept.
-      res.status = ReconstructionStatus::LineSearchFailed;
-      res.message = e.what();
+    // L-BFGS in chunks of kChunk iterations, each restarted from the best point so far. LBFGS++
+    // has no callback, so this is how the iterations are counted and how a failed line search
+    // (E_human is not convex: on a rough start a quasi-Newton direction can fail to descend)
+    // becomes a restart with steepest descent instead of the end. The restart drops the
+    // curvature history once per chunk, which costs little against kChunk ≫ history.
+    constexpr int kChunk = 100;
+    res.status = ReconstructionStatus::MaxIterations;
+    Eigen::VectorXd g(3 * n);
+    int failures = 0;
+    // Each L-BFGS iteration costs one to a few evaluations; a hard cap on evaluations also bounds
+    // chunks that end in an exception (whose iterations LBFGS++ does not report).
+    while (res.iterations < opt.max_iterations && obj.evaluations < 20 * opt.max_iterations) {
+      param.max_iterations = std::min(kChunk, opt.max_iterations - res.iterations);
+      const double before = obj.best;
+      double fx = 0;
+      try {
+        const int k = solver.minimize(obj, x, fx);
+        res.iterations += k;
+        obj(x, g);
+        if (g.norm() <= param.epsilon || k < param.max_iterations) {
+          res.status = ReconstructionStatus::Converged;  // gradient or energy-change test
+          break;
+        }
+      } catch (const std::exception& e) {
+        // x is at a trial point; continue from the best point, unless nothing was gained.
+        x = obj.best_x;
+        res.iterations += 1;
+        if (obj.best * res.initial_energy <= floor_energy) {
+          res.status = ReconstructionStatus::Converged;  // rounding floor: nothing left to gain
+          break;
+        }
+        if (!(obj.best < before) || ++failures > 20) {
+          res.status = ReconstructionStatus::LineSearchFailed;
+          res.message = e.what();
+          break;
+        }
+      }
     }
+    res.evaluations = obj.evaluations;
     const Vertices Vb = Eigen::Map<const Vertices>(obj.best_x.data(), n, 3);
     res.V = (Vb * ell).rowwise() + centroid;
   }
@@ -303,10 +334,36 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream msg;
   msg << "E_human " << res.initial_energy << " -> " << res.final_energy << " m², "
-      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations
-      << " L-BFGS iterations, " << to_string(res.status);
+      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations << " L-BFGS iterations ("
+      << res.evaluations << " evaluations), " << to_string(res.status);
   if (!res.message.empty()) msg << " (" << res.message << ")";
   res.message = msg.str();
+  return res;
+}
+
+RestrictionResult restrict_to_shape_space(
+    const ShapeSpace& space, const LaplaceTopology& topo, const std::vector<Vertices>& frames,
+    const std::function<double(const Vertices&, const Faces&)>& average_geodesic_distance,
+    const RestrictionOptions& options) {
+  if (frames.empty()) throw InvalidInput("restrict_to_shape_space: no frames");
+  if (!average_geodesic_distance)
+    throw InvalidInput("restrict_to_shape_space: average_geodesic_distance is not set");
+  if (space.num_vertices() != topo.num_vertices())
+    throw InvalidInput("restrict_to_shape_space: the shape space has " +
+                       std::to_string(space.num_vertices()) + " vertices, the topology " +
+                       std::to_string(topo.num_vertices()));
+  RestrictionResult res;
+  for (const Vertices& T : frames)
+    res.projections.push_back(space.project(T, topo, average_geodesic_distance(T, topo.faces())));
+  res.mean = mean_of_projections(res.projections, options.confidence);
+  res.z = bound_to_ellipsoid(res.mean, space.variances, options.bound, &res.bounded);
+  Vertices omega;
+  space.reconstruct(res.z, omega, res.scale);
+  ReconstructionOptions ro = options.reconstruction;
+  ro.target_scale = res.scale;
+  ro.average_geodesic_distance = average_geodesic_distance;
+  for (const Vertices& T : frames)
+    res.frames.push_back(reconstruct_from_coordinates(T, topo, omega, ro));
   return res;
 }
 
