@@ -13,6 +13,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <vector>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/mesh_io.h"
@@ -40,6 +41,24 @@ inline std::string_view trim(std::string_view s) {
   while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
   while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
   return s;
+}
+
+/// The tokens of a line (see next_token).
+inline std::vector<std::string_view> split_tokens(std::string_view line) {
+  std::vector<std::string_view> out;
+  for (std::string_view t = next_token(line); !t.empty(); t = next_token(line)) out.push_back(t);
+  return out;
+}
+
+/// Parses the whole of `s` as a number of type T with std::from_chars (a leading '+' allowed);
+/// false if malformed, partial or out of range. For the MakeHuman text formats (.target,
+/// .mhclo, .proxy) whose readers report their own messages.
+template <typename T>
+bool parse_number(std::string_view s, T& value) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  const char* end = s.data() + s.size();
+  const auto res = std::from_chars(s.data(), end, value);
+  return res.ec == std::errc() && res.ptr == end;
 }
 
 enum class NumberStatus { kOk, kMalformed, kOverflow };

@@ -9,31 +9,16 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "io/parse_util.h"
 
 namespace bodyshape {
 
 namespace {
 
-std::vector<std::string_view> tokens(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    if (i >= line.size()) break;
-    size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
-    out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-  return out;
-}
+using io_detail::parse_number;
 
-template <typename T>
-bool parse_number(std::string_view s, T& value) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto* end = s.data() + s.size();
-  const auto res = std::from_chars(s.data(), end, value);
-  return res.ec == std::errc() && res.ptr == end;
+std::vector<std::string_view> tokens(std::string_view line) {
+  return io_detail::split_tokens(line);
 }
 
 bool is_keyword(std::string_view tok) {

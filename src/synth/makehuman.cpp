@@ -12,6 +12,7 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "io/parse_util.h"
 
 namespace bodyshape {
 
@@ -27,38 +28,18 @@ void Target::accumulate(double weight, Vertices& out) const {
 
 namespace {
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) {
-    s.remove_prefix(1);
-  }
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
-    s.remove_suffix(1);
-  }
-  return s;
-}
+using io_detail::parse_number;
+using io_detail::trim;
 
 // Splits on blanks/tabs into at most `max_fields` (+1 to detect extra fields) tokens.
 int split_fields(std::string_view line, std::string_view* fields, int max_fields) {
   int n = 0;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    if (i >= line.size()) break;
-    size_t j = i;
-    while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != '\r') ++j;
+  for (std::string_view t = io_detail::next_token(line); !t.empty();
+       t = io_detail::next_token(line)) {
     if (n == max_fields) return n + 1;
-    fields[n++] = line.substr(i, j - i);
-    i = j;
+    fields[n++] = t;
   }
   return n;
-}
-
-template <typename T>
-bool parse_number(std::string_view s, T& value) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto* end = s.data() + s.size();
-  const auto res = std::from_chars(s.data(), end, value);
-  return res.ec == std::errc() && res.ptr == end;
 }
 
 }  // namespace
