@@ -177,3 +177,54 @@ TEST(Measure, UnposingA17BonePostureRestoresTheMeasurements) {
 
 }  // namespace
 }  // namespace bodyshape
+
+namespace bodyshape {
+namespace {
+
+double segment_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                        const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (p - (a + t * ab)).norm();
+}
+
+TEST(Landmarks, EachLandmarkIsNearestToItsBodyPart) {
+  // The nearest of the 17 bone segments of the subject's skeleton is the expected one (a
+  // landmark at a joint may be nearest to either bone meeting there), on the right side.
+  const Subject s = make_subject(factory(), ShapeParameters{});
+  const LandmarkPositions P = landmark_positions(s.rest, hm08_landmarks());
+  using namespace bone;
+  const std::vector<std::vector<int>> expected = {{kHead},
+                                                  {kHead, kUpperBack, kClavicleL, kClavicleR},
+                                                  {kLowerBack, kUpperBack},
+                                                  {kLowerBack, kHipL, kHipR},
+                                                  {kClavicleL, kUpperarmL},
+                                                  {kClavicleR, kUpperarmR},
+                                                  {kUpperarmL, kForearmL},
+                                                  {kUpperarmR, kForearmR},
+                                                  {kForearmL},
+                                                  {kForearmR},
+                                                  {kThighL, kShinL},
+                                                  {kThighR, kShinR},
+                                                  {kShinL, kFootL},
+                                                  {kShinR, kFootR}};
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    int best = -1;
+    double bd = 1e9;
+    for (int b = 0; b < kNumBones; ++b) {
+      const double d =
+          segment_distance(P.row(k).transpose(), s.skeleton.joints.row(kBoneFrom[b]).transpose(),
+                           s.skeleton.joints.row(kBoneTo[b]).transpose());
+      if (d < bd) {
+        bd = d;
+        best = b;
+      }
+    }
+    const auto& ok = expected[size_t(k)];
+    EXPECT_NE(std::find(ok.begin(), ok.end(), best), ok.end())
+        << kLandmarkNames[size_t(k)] << " is nearest to " << kBoneNames[size_t(best)];
+  }
+}
+
+}  // namespace
+}  // namespace bodyshape
