@@ -1,4 +1,6 @@
 #include "bodyshape/landmarks/landmark_model.h"
+#include "bodyshape/landmarks/landmark_prediction.h"
+#include "bodyshape/synth/scan_set.h"
 
 #include <gtest/gtest.h>
 
@@ -121,6 +123,37 @@ TEST(LandmarkModel, TrueLandmarksRankHighOnHeldOutSubjects) {
   }
   std::printf("edge length relative spread over all training meshes: max %.3f\n", worst);
   EXPECT_LT(worst, 0.25);
+
+  // Tracking (paper §5.1): a held-out subject squatting, 9 frames; landmarks of frame 1 given,
+  // each later frame predicted from the previous prediction.
+  const Subject subject = make_subject(factory, people[7]);
+  const ProxyFit& proxy = factory.proxy(factory.proxy_path("female1605"));
+  LandmarkPositions prev;
+  double sum = 0;
+  int n = 0;
+  for (int i = 0; i < 9; ++i) {
+    const Posture p =
+        motion_posture(Motion::kSquat, i, 17, subject.skeleton);  // first half of a squat
+    const PosedSubject posed = pose_subject(
+        factory, subject, makehuman_pose_from_posture(factory.rig(), subject.skeleton, p));
+    const Mesh m = posed_proxy(factory, proxy, subject, posed);
+    LandmarkPositions truth;
+    for (int k = 0; k < kNumLandmarks; ++k) truth.row(k) = m.V.row(lv[size_t(k)]);
+    if (i > 0) {
+      LandmarkPredictionOptions po;
+      po.canonical_landmarks = 150;
+      const LandmarkPredictionResult r = predict_landmarks(model, m, prev, po);
+      const double err = (r.landmarks - truth).rowwise().norm().mean();
+      sum += err;
+      ++n;
+      prev = r.landmarks;
+    } else {
+      prev = truth;
+    }
+  }
+  std::printf("tracked landmarks: mean error %.1f mm over %d predicted frames\n", 1000 * sum / n,
+              n);
+  EXPECT_LT(sum / n, 0.03);
 }
 
 }  // namespace

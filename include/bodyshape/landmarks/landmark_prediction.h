@@ -1,0 +1,31 @@
+// Landmark prediction on frame F_i of a sequence (paper §5.1): label sets are the vertices of
+// F_i nearest to each landmark of F_{i−1}; exact max-product inference on the landmark tree
+// with the trained node and edge potentials picks one label per landmark.
+#pragma once
+
+#include <string>
+
+#include "bodyshape/landmarks/landmark_model.h"
+
+namespace bodyshape {
+
+struct LandmarkPredictionOptions {
+  int labels = 200;               ///< label set size per landmark (paper §5.1: 200)
+  int canonical_landmarks = 300;  ///< sources of the frame's canonical form (DESIGN §4)
+  std::uint64_t seed = 0;
+};
+
+struct LandmarkPredictionResult {
+  LandmarkPositions landmarks;              ///< predicted positions (vertices of F_i)
+  std::array<int, kNumLandmarks> vertex{};  ///< their vertex indices on F_i
+  double log_potential = 0;                 ///< the maximised log joint potential
+  double seconds = 0;
+  std::string summary() const;
+};
+
+/// Predicts the 14 landmarks on `frame` from those of the previous frame.
+LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mesh& frame,
+                                           const LandmarkPositions& previous,
+                                           const LandmarkPredictionOptions& options = {});
+
+}  // namespace bodyshape
