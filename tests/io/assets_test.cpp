@@ -395,6 +395,9 @@ TEST(Assets, OfflineGivesAClearError) {
   AssetsOptions o = m.build();
   // Port 9 (discard) on the loopback: nothing listens, the connection is refused at once.
   o.url_template = "http://127.0.0.1:9/{repo}/{commit}/{path}";
+  // One download thread: the first network failure stops the rest deterministically (with
+  // several threads all files may already be in flight when it does).
+  o.download_threads = 1;
   try {
     locate_assets(o);
     FAIL() << "no exception";
