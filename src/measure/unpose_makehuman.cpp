@@ -263,16 +263,21 @@ UnposeResult unpose(const Vertices& P, const MakeHumanUnposeModel& m) {
   std::vector<int> ks;
   std::vector<Eigen::Matrix<double, 3, 6>> Js;
   Eigen::Matrix<double, 3, Eigen::Dynamic> Jc(3, K);
+  Eigen::MatrixXd Hcc(K, K);
   Eigen::Matrix<double, 6, Eigen::Dynamic> hc(6, K);
   for (; iterations < m.options.max_iterations && !converged; ++iterations) {
     // Gauss-Newton normal equations. Unknowns: per bone a left increment B ← (exp ω, τ) ∘ B,
     // ∂(B x)/∂(ω, τ) = [−[B x]×, I]; and the shape coefficients, ∂(Σ w B x)/∂c = A U_i with
-    // A = Σ w R. The coefficient block Σ U_iᵀ AᵀA U_i is taken as UᵀU/stride = I/stride (A is
-    // a rotation wherever one bone dominates): the gradient stays exact, so the minimum is the
-    // same, and the damping below keeps every step a descent.
+    // A = Σ w R. The coefficient block Σ U_iᵀ AᵀA U_i is exact: approximating it by UᵀU/stride =
+    // I/stride, as the first version did, kept the minimum but made the nearly flat direction (rest
+    // shape and all bones moving together) converge so slowly that 40 iterations left heights up to
+    // 6 mm short (RESULTS.md, "Posture-invariant measurements (session 3)"). It is summed vertex by
+    // vertex (small lazy products): one large product of the stacked A U_i is handed to Eigen's
+    // OpenMP GEMM, which on the loaded 2-core machine made the test ~5× slower in wall time.
     const Vertices X = rest_of(c);
     H.setZero();
     g.setZero();
+    Hcc.setZero();
     for (const int i : fit_vertices) {
       const Eigen::Vector3d x = X.row(i).transpose();
       ks.clear();
@@ -290,6 +295,7 @@ UnposeResult unpose(const Vertices& P, const MakeHumanUnposeModel& m) {
         Js.push_back(J);
       }
       Jc.noalias() = A * m.basis.middleRows(3 * i, 3);
+      Hcc.noalias() += Jc.transpose().lazyProduct(Jc);
       for (size_t p = 0; p < ks.size(); ++p) {
         const int op = 6 * ks[p];
         g.segment<6>(op) += Js[p].transpose() * r;
@@ -304,7 +310,8 @@ UnposeResult unpose(const Vertices& P, const MakeHumanUnposeModel& m) {
       }
       g.tail(K).noalias() += Jc.transpose() * r;
     }
-    H.bottomRightCorner(K, K).diagonal().array() += 1.0 / stride + prior * inv_var;
+    H.bottomRightCorner(K, K) += Hcc;
+    H.bottomRightCorner(K, K).diagonal().array() += prior * inv_var;
     g.tail(K) += prior * (c.array() * inv_var).matrix();
     // Joint constraint q = B_k h − B_p h, h = h̄ + G c (exact Gauss-Newton terms).
     for (int k = 0; k < nb; ++k) {

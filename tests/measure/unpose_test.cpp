@@ -20,12 +20,15 @@ const BodyFactory& factory() {
   return f;
 }
 
-TEST(Unpose, MakeHumanPosedBodiesMeasureLikeTheStandardPosture) {
+// Each of `count` subjects of sample_population(count, seed) in 5 postures (standard, 2 CC0
+// poses, 2 random postures) is un-posed and measured; every measurement must agree over the 5
+// postures within 5 mm (issue 3: "the same subject in 5 postures gives the same numbers within
+// 5 mm") and lie within 12 mm of the measurement of the true rest body.
+void check_posture_invariance(int count, std::uint64_t seed) {
   const MakeHumanUnposeModel model = make_makehuman_unpose_model(factory());
   const RiggedTemplate base = subject_template(factory(), make_subject(factory(), {}));
   const MeasurementTemplate mt = make_measurement_template(base.F, base.weights, hm08_landmarks());
-  // Subjects not among the shape space's training bodies (another seed).
-  const std::vector<ShapeParameters> people = sample_population(2, 77, factory().model());
+  const std::vector<ShapeParameters> people = sample_population(count, seed, factory().model());
   std::mt19937_64 rng(2026);
   for (size_t s = 0; s < people.size(); ++s) {
     const Subject subject = make_subject(factory(), people[s]);
@@ -55,11 +58,24 @@ TEST(Unpose, MakeHumanPosedBodiesMeasureLikeTheStandardPosture) {
         "subject %zu spread over 5 postures: height %.1f chest %.1f waist %.1f hip %.1f mm\n", s,
         (hi[0] - lo[0]) * 1e3, (hi[1] - lo[1]) * 1e3, (hi[2] - lo[2]) * 1e3, (hi[3] - lo[3]) * 1e3);
     for (size_t k = 0; k < 4; ++k) {
-      EXPECT_LT(hi[k] - lo[k], 0.008) << "measurement " << k << " subject " << s;
+      EXPECT_LT(hi[k] - lo[k], 0.005) << "measurement " << k << " subject " << s;
       EXPECT_LT(worst[k], 0.012) << "measurement " << k << " subject " << s;
     }
   }
   EXPECT_THROW(unpose(Vertices(base.V.topRows(100)), model), InvalidInput);
+}
+
+// Subjects not among the shape space's training bodies (another seed); the third one has the
+// largest girth offsets (chest ~9 mm off the truth in every posture), so the spread, not only
+// the error, is what is checked.
+TEST(Unpose, MakeHumanPosedBodiesMeasureLikeTheStandardPosture) {
+  check_posture_invariance(3, 77);
+}
+
+// The same check on 4 more subjects (another seed), ~1.5 min: run with
+// --gtest_also_run_disabled_tests --gtest_filter='Unpose.DISABLED_*' (RESULTS.md, session 3).
+TEST(Unpose, DISABLED_MoreSubjectsMeasureLikeTheStandardPosture) {
+  check_posture_invariance(4, 78);
 }
 
 }  // namespace
