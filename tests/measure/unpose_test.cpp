@@ -72,7 +72,7 @@ TEST(Unpose, MakeHumanPosedBodiesMeasureLikeTheStandardPosture) {
   check_posture_invariance(3, 77);
 }
 
-// The same check on 4 more subjects (another seed), ~1.5 min: run with
+// The same check on 4 more subjects (another seed), ~1 min: run with
 // --gtest_also_run_disabled_tests --gtest_filter='Unpose.DISABLED_*' (RESULTS.md, session 3).
 TEST(Unpose, DISABLED_MoreSubjectsMeasureLikeTheStandardPosture) {
   check_posture_invariance(4, 78);
