@@ -268,12 +268,13 @@ UnposeResult unpose(const Vertices& P, const MakeHumanUnposeModel& m) {
   for (; iterations < m.options.max_iterations && !converged; ++iterations) {
     // Gauss-Newton normal equations. Unknowns: per bone a left increment B ← (exp ω, τ) ∘ B,
     // ∂(B x)/∂(ω, τ) = [−[B x]×, I]; and the shape coefficients, ∂(Σ w B x)/∂c = A U_i with
-    // A = Σ w R. The coefficient block Σ U_iᵀ AᵀA U_i is exact: approximating it by UᵀU/stride =
-    // I/stride, as the first version did, kept the minimum but made the nearly flat direction (rest
-    // shape and all bones moving together) converge so slowly that 40 iterations left heights up to
-    // 6 mm short (RESULTS.md, "Posture-invariant measurements (session 3)"). It is summed vertex by
-    // vertex (small lazy products): one large product of the stacked A U_i is handed to Eigen's
-    // OpenMP GEMM, which on the loaded 2-core machine made the test ~5× slower in wall time.
+    // A = Σ w R. The coefficient block Σ U_iᵀ AᵀA U_i is exact: approximating it by UᵀU/stride
+    // = I/stride, as the first version did, kept the minimum but made the nearly flat direction
+    // (rest shape and all bones moving together) converge so slowly that after 40 iterations
+    // heights were up to 12 mm off, differently per posture (RESULTS.md, "Posture-invariant
+    // measurements (session 3)"). It is summed vertex by vertex (small lazy products): as one
+    // large product of the stacked A U_i it went to Eigen's OpenMP GEMM, and the test's 15
+    // un-posings took 4.3 min instead of 55 s wall on the loaded 2-core machine.
     const Vertices X = rest_of(c);
     H.setZero();
     g.setZero();
