@@ -36,6 +36,9 @@ find_package(OpenVDB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+# CSV tables of `bodyshape report`: Debian's libcsv-dev ships neither a CMake nor a pkg-config file.
+find_path(LIBCSV_INCLUDE_DIR csv.h REQUIRED)
+find_library(LIBCSV_LIBRARY csv REQUIRED)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES LBFGSpp REQUIRED)
 cmake_path(GET LBFGSPP_INCLUDE_DIR PARENT_PATH LBFGSPP_ROOT)
 
@@ -53,7 +56,7 @@ target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVAT
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   Threads::Threads nanoflann::nanoflann Ceres::ceres PRIVATE CURL::libcurl OpenSSL::Crypto embree
-  OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP)
+  OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY})
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 target_compile_definitions(bodyshape PUBLIC
   BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -2,14 +2,16 @@
 # Installs the Debian packages bodyshape builds and runs with. Idempotent; needs root (or sudo).
 # One package per find_package() / pkg_check_modules() / find_path() of CMakeLists.txt (OpenMP
 # and the sanitizer runtimes come with build-essential's GCC), plus ca-certificates for the
-# HTTPS asset download and python3-numpy for the helper scripts.
+# HTTPS asset download, python3-numpy for the helper scripts and chromium for the test that opens
+# the report page in a browser.
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnanoflann-dev liblbfgspp-dev libembree-dev libopenvdb-dev libtbb-dev
   libboost-iostreams-dev  # OpenVDB 10 headers include Boost; Debian's libopenvdb-dev omits the dependency
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libceres-dev python3-numpy ca-certificates
+  libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libceres-dev libcsv-dev python3-numpy ca-certificates
+  chromium  # headless, for the report page's browser test (tests/report)
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
