@@ -201,6 +201,15 @@ img.render { max-width: 100%; height: auto; border: 1px solid #eee; }
 footer { margin-top: 3em; font-size: .8em; color: #777; }
 )";
 
+// The folder as an absolute path without a trailing separator ("." and "DIR/" name it too).
+fs::path folder_path(const fs::path& dir) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(dir), ec);
+  if (ec) p = fs::absolute(dir).lexically_normal();
+  if (p.filename().empty() && p.has_parent_path()) p = p.parent_path();
+  return p;
+}
+
 std::string page_html(const std::string& title, const std::string& body, const fs::path& source) {
   std::string h = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   h += "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
@@ -489,7 +498,7 @@ std::string eval_title(const ojson& metrics, const fs::path& dir) {
         !metrics[key].get<std::string>().empty())
       return "Evaluation report: " + metrics[key].get<std::string>();
   }
-  return "Evaluation report: " + fs::absolute(dir).lexically_normal().filename().string();
+  return "Evaluation report: " + folder_path(dir).filename().string();
 }
 
 std::string eval_page(const ReportOptions& o, const fs::path& out, ReportResult& r) {
@@ -523,9 +532,8 @@ std::string eval_page(const ReportOptions& o, const fs::path& out, ReportResult&
     }
   }
 
-  p.paragraph("Folder: " + fs::absolute(o.dir).lexically_normal().string() + " — " +
-                  std::to_string(plots.size()) + " plots, " + std::to_string(csvs.size()) +
-                  " tables.",
+  p.paragraph("Folder: " + folder_path(o.dir).string() + " — " + std::to_string(plots.size()) +
+                  " plots, " + std::to_string(csvs.size()) + " tables.",
               "note");
   if (!plots.empty()) {
     p.heading(2, "Plots");
@@ -695,7 +703,7 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
   const int failed = int(num(res, "frames_failed"));
 
   p.heading(2, "Run");
-  p.table({{"folder", fs::absolute(o.dir).lexically_normal().string()},
+  p.table({{"folder", folder_path(o.dir).string()},
            {"method", method == "sscape" ? "sscape (S-SCAPE baseline)" : method},
            {"mode", str(res, "mode")},
            {"model", str(res, "model")},
@@ -927,10 +935,8 @@ ReportResult write_report(const ReportOptions& options) {
     if (!res.is_object() || str(res, "format") != "bodyshape-fit")
       throw IOError(result_file.string(),
                     "not a bodyshape fit result (expected \"format\": \"bodyshape-fit\")");
-    r.title =
-        options.title.empty()
-            ? "Fit report: " + fs::absolute(options.dir).lexically_normal().filename().string()
-            : options.title;
+    r.title = options.title.empty() ? "Fit report: " + folder_path(options.dir).filename().string()
+                                    : options.title;
     try {
       body = fit_page(options, res, r);
     } catch (const nlohmann::json::exception& e) {
@@ -943,7 +949,7 @@ ReportResult write_report(const ReportOptions& options) {
     for (const auto& w : r.warnings) list += "<li>" + escape(w) + "</li>";
     body = list + "</ul></div>\n" + body;
   }
-  const std::string html = page_html(r.title, body, fs::absolute(options.dir).lexically_normal());
+  const std::string html = page_html(r.title, body, folder_path(options.dir));
   write_text_atomic(r.out, html);
   r.bytes = html.size();
   return r;

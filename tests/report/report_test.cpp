@@ -209,6 +209,22 @@ TEST(ReportEval, OutOptionAndPlotsInSubfolders) {
   EXPECT_EQ(html.find("<td>row5</td>"), std::string::npos);
 }
 
+TEST(ReportEval, TitleFromTheFolderWhenMetricsNameNone) {
+  TempDir tmp;
+  const fs::path dir = tmp / "my_eval";
+  fs::create_directories(dir);
+  write_text_atomic(dir / "metrics.json", R"({"value": 1})");
+  ReportOptions o;
+  o.dir = dir / "";  // "…/my_eval/": the trailing separator does not hide the name
+  const ReportResult r = write_report(o);
+  EXPECT_EQ(r.title, "Evaluation report: my_eval");
+  EXPECT_EQ(r.plots, 0);
+  EXPECT_EQ(r.tables, 1);
+  o.title = "Mine & yours";
+  EXPECT_NE(read_text_file(write_report(o).out).find("<h1>Mine &amp; yours</h1>"),
+            std::string::npos);
+}
+
 // --- Bad input --------------------------------------------------------------------------------
 
 std::vector<std::string> listing(const fs::path& dir) {
