@@ -12,6 +12,7 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libceres-dev libcsv-dev python3-numpy ca-certificates
   chromium  # headless, for the report page's browser test (tests/report)
+  gnuplot-nox  # the plots of `bodyshape eval` (run as a program, SVG and pngcairo terminals)
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

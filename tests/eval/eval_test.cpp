@@ -1,0 +1,304 @@
+// The evaluation protocols in their --quick form (issue 6, "Checks"): whatever the numbers, the
+// metrics must be complete for both methods, the tables and plots written and valid; on E1 our
+// method must beat S-SCAPE (the paper's result, §6.1). And the plot writer on known series.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "bodyshape/core/error.h"
+#include "bodyshape/eval/eval.h"
+#include "bodyshape/eval/plot.h"
+#include "bodyshape/io/atomic_file.h"
+#include "fit/model_fixtures.h"
+#include "test_util.h"
+
+namespace bodyshape {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using testing::TempDir;
+
+// Trained models shared by the four experiments' tests (each runs in its own process under
+// ctest), keyed by this test binary like the fixtures' model cache so that they never outlive
+// the code that trained them.
+fs::path eval_model_cache() {
+  const fs::path exe = fs::read_symlink("/proc/self/exe");
+  const auto stamp = fs::last_write_time(exe).time_since_epoch().count();
+  return fs::temp_directory_path() / "bodyshape-test-cache" /
+         (std::to_string(fs::file_size(exe)) + "-" + std::to_string(stamp)) / "eval-models";
+}
+
+EvalOptions quick_options(const fs::path& out) {
+  EvalOptions o;
+  o.out = out;
+  o.quick = true;
+  o.model_cache = eval_model_cache();
+  return o;
+}
+
+std::string head(const fs::path& f, size_t n) {
+  std::ifstream in(f, std::ios::binary);
+  std::string s(n, '\0');
+  in.read(s.data(), std::streamsize(n));
+  s.resize(size_t(in.gcount()));
+  return s;
+}
+
+void expect_png(const fs::path& f) {
+  ASSERT_TRUE(fs::exists(f)) << f;
+  EXPECT_EQ(head(f, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << f;
+  EXPECT_GT(fs::file_size(f), 1000u) << f;
+}
+
+void expect_svg(const fs::path& f, const std::string& title = {}) {
+  ASSERT_TRUE(fs::exists(f)) << f;
+  const std::string s = read_text_file(f);
+  EXPECT_NE(s.find("<svg"), std::string::npos) << f;
+  EXPECT_NE(s.find("</svg>"), std::string::npos) << f;
+  if (!title.empty()) EXPECT_NE(s.find(title), std::string::npos) << f << " lacks " << title;
+}
+
+// A CSV with a header and at least one row, every row as many fields as the header.
+void expect_csv(const fs::path& f) {
+  ASSERT_TRUE(fs::exists(f)) << f;
+  std::istringstream in(read_text_file(f));
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line)) << f;
+  const auto fields = std::count(line.begin(), line.end(), ',');
+  int rows = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), fields) << f << ": " << line;
+    ++rows;
+  }
+  EXPECT_GT(rows, 0) << f;
+}
+
+// metrics.json as the result says, both methods, the options and seeds, every file there.
+json expect_complete(const EvalResult& r, const fs::path& dir, Experiment e,
+                     const std::vector<std::string>& csvs, const std::vector<std::string>& plots) {
+  const json m = json::parse(read_text_file(dir / "metrics.json"));
+  EXPECT_EQ(m, r.metrics);
+  EXPECT_EQ(m.at("experiment"), to_string(e));
+  EXPECT_EQ(m.at("status"), "complete") << m.at("failures").dump(2);
+  EXPECT_EQ(r.failed_fits, 0);
+  EXPECT_GT(r.fits, 0);
+  EXPECT_EQ(m.at("methods"), json({"ours", "sscape"}));
+  for (const char* k : {"quick", "resolution", "sizes", "seeds"})
+    EXPECT_TRUE(m.at("options").contains(k)) << k;
+  EXPECT_EQ(m["options"]["seeds"]["database"], EvalSeeds{}.database);
+  EXPECT_TRUE(m.at("per_method").contains("ours"));
+  EXPECT_TRUE(m.at("per_method").contains("sscape"));
+  EXPECT_TRUE(m.contains("headline"));
+  EXPECT_TRUE(m.contains("protocol"));
+  std::set<std::string> listed;
+  for (const auto& f : m.at("files")) listed.insert(f.get<std::string>());
+  for (const std::string& c : csvs) {
+    expect_csv(dir / c);
+    EXPECT_TRUE(listed.count(c)) << c;
+  }
+  for (const std::string& p : plots) {
+    expect_svg(dir / (p + ".svg"));
+    expect_png(dir / (p + ".png"));
+    EXPECT_TRUE(fs::exists(dir / (p + ".gp"))) << p;
+    EXPECT_TRUE(fs::exists(dir / (p + ".dat"))) << p;
+    EXPECT_TRUE(listed.count(p + ".svg")) << p;
+  }
+  // No temporary left behind by the atomic writers.
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_NE(entry.path().filename().string()[0], '.') << entry.path();
+  return m;
+}
+
+TEST(Eval, E1QuickOursBeatsSscapeOnMinimalClothing) {
+  const TempDir tmp;
+  const EvalResult r = run_e1(testing::test_factory(), quick_options(tmp.path()));
+  std::cout << r.summary() << "\n";
+  const json m = expect_complete(r, tmp.path(), Experiment::kE1,
+                                 {"e1_fits.csv", "e1_cumulative.csv"}, {"e1_cumulative"});
+  const EvalSizes s = default_sizes(Experiment::kE1, true);
+  // Every held-out mesh fitted by both methods, none of the training subjects.
+  const int expected = s.database_subjects / 2 * s.test_postures;
+  EXPECT_EQ(m["test_meshes"], expected);
+  EXPECT_EQ(r.fits, 2 * expected);
+  for (int subject : m["test_subjects"]) EXPECT_GE(subject, s.database_subjects / 2);
+  for (const char* method : {"ours", "sscape"})
+    EXPECT_EQ(m["per_method"][method]["fits_ok"], expected) << method;
+  const double ours = m["per_method"]["ours"]["vertex_error_mm"]["mean"];
+  const double sscape = m["per_method"]["sscape"]["vertex_error_mm"]["mean"];
+  EXPECT_GT(ours, 0);
+  EXPECT_LT(ours, sscape) << "paper §6.1: our method's mean vertex error is lower than S-SCAPE's";
+  expect_svg(tmp / "e1_cumulative.svg", "S-SCAPE");
+}
+
+TEST(Eval, E2QuickDressedStaticScans) {
+  const TempDir tmp;
+  const EvalResult r = run_e2(testing::test_factory(), quick_options(tmp.path()));
+  std::cout << r.summary() << "\n";
+  const json m = expect_complete(r, tmp.path(), Experiment::kE2,
+                                 {"e2_fits.csv", "e2_cumulative.csv", "e2_postures_curve.csv"},
+                                 {"e2_cumulative", "e2_measurements", "e2_postures_curve"});
+  const EvalSizes s = default_sizes(Experiment::kE2, true);
+  for (const char* method : {"ours", "sscape"}) {
+    for (const char* mode : {"single", "joint"}) {
+      const json& j = m["per_method"][method][mode];
+      EXPECT_GT(j["distance_to_scan_mm"]["count"].get<int>(), 0) << method << mode;
+      for (const char* q : {"height", "waist", "chest"})
+        EXPECT_EQ(
+            j["measurement_error_mm"][q]["count"].get<int>(),
+            mode == std::string("single") ? s.test_subjects * s.test_postures : s.test_subjects)
+            << method << mode << q;
+    }
+  }
+  // The curve: k = 1..K postures, both methods, every point present.
+  ASSERT_EQ(m["postures_curve_subject0"].size(), size_t(s.test_postures));
+  for (const json& row : m["postures_curve_subject0"])
+    for (const char* method : {"ours", "sscape"}) EXPECT_FALSE(row[method]["height"].is_null());
+}
+
+TEST(Eval, E3QuickNoisySquat) {
+  const TempDir tmp;
+  const EvalResult r = run_e3(testing::test_factory(), quick_options(tmp.path()));
+  std::cout << r.summary() << "\n";
+  const json m = expect_complete(r, tmp.path(), Experiment::kE3, {"e3_frames.csv"},
+                                 {"e3_ours_per_frame", "e3_sscape_per_frame"});
+  const EvalSizes s = default_sizes(Experiment::kE3, true);
+  ASSERT_EQ(m["conditions"].size(), 4u);
+  for (const char* method : {"ours", "sscape"})
+    for (const char* cond : {"clean", "gaussian", "outliers", "holes"}) {
+      const json& j = m["per_method"][method][cond];
+      EXPECT_EQ(j["frames_failed"], 0) << method << cond;
+      // Every frame's vertices measured; (N−1)/2 drift pairs.
+      EXPECT_GT(j["distance_to_clean_mm"]["count"].get<int>(), 0) << method << cond;
+      EXPECT_EQ(j["drift_mm"]["count"], (s.frames - 1) / 2) << method << cond;
+    }
+  // The corruptions happened: holes and outliers change the scans.
+  EXPECT_NE(m["conditions"][3]["frames"][0].get<std::string>().find("hole"), std::string::npos);
+  expect_svg(tmp / "e3_ours_per_frame.svg", "Gaussian noise");
+}
+
+TEST(Eval, E4QuickDressedMotion) {
+  const TempDir tmp;
+  const EvalResult r = run_e4(testing::test_factory(), quick_options(tmp.path()));
+  std::cout << r.summary() << "\n";
+  const json m =
+      expect_complete(r, tmp.path(), Experiment::kE4, {"e4_frames.csv", "e4_measurements.csv"},
+                      {"e4_truth_error", "e4_inside", "e4_measurements"});
+  for (const char* method : {"ours", "sscape"})
+    for (const char* motion : {"walk", "kick", "dance"}) {
+      const json& j = m["per_method"][method][motion];
+      EXPECT_EQ(j["truth_error_mm_per_frame_mean"]["count"],
+                default_sizes(Experiment::kE4, true).frames)
+          << method << motion;
+      const double inside = j["inside_percent"]["mean"];
+      EXPECT_GE(inside, 0);
+      EXPECT_LE(inside, 100);
+      EXPECT_TRUE(j.contains("measurement_error_mm")) << method << motion;
+    }
+}
+
+TEST(EvalStats, SampleStatsAndDriftOnKnownValues) {
+  const SampleStats s = sample_stats({4, 1, 3, 2});
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.sd, std::sqrt(1.25));
+  EXPECT_DOUBLE_EQ(s.median, 2);  // nearest rank: ceil(0.5·4) = 2nd
+  EXPECT_DOUBLE_EQ(s.p95, 4);
+  EXPECT_DOUBLE_EQ(s.max, 4);
+  EXPECT_EQ(sample_stats({}).count, 0u);
+  // Frames 1..5: pairs (1,5), (2,4); the middle frame has no partner.
+  const auto d = drift_pairs({1, 2, 10, 5, 3});
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_DOUBLE_EQ(d[0], 2);
+  EXPECT_DOUBLE_EQ(d[1], 3);
+  EXPECT_EQ(drift_pairs({1, std::nan(""), 7, 2, 4}).size(), 1u);  // (2,4) skipped
+}
+
+Plot known_plot() {
+  Plot p;
+  p.title = "Known title";
+  p.xlabel = "x (mm)";
+  p.ylabel = "y (%)";
+  PlotSeries a{"series_alpha", {0, 1, 2}, {0, 50, 100}, {}};
+  PlotSeries b{"series \"beta\"", {0, 1, 2}, {10, 20, 30}, {1, 2, 3}};
+  p.series = {a, b};
+  return p;
+}
+
+TEST(EvalPlot, KnownSeriesGiveSvgAndPngWithTitleAndLegend) {
+  const TempDir tmp;
+  const PlotFiles f = write_plot(known_plot(), tmp.path(), "known");
+  expect_svg(f.svg, "Known title");
+  const std::string svg = read_text_file(f.svg);
+  EXPECT_NE(svg.find("series_alpha"), std::string::npos);  // noenhanced: the underscore stays
+  EXPECT_NE(svg.find("x (mm)"), std::string::npos);
+  expect_png(f.png);
+  // The data file holds both series (the second with its errors) as gnuplot blocks.
+  const std::string dat = read_text_file(f.data);
+  EXPECT_NE(dat.find("2 100\n"), std::string::npos);
+  EXPECT_NE(dat.find("2 30 3\n"), std::string::npos);
+  // The script beside it redraws the same pictures.
+  fs::remove(f.svg);
+  ASSERT_EQ(std::system(("cd '" + tmp.path().string() + "' && gnuplot known.gp").c_str()), 0);
+  expect_svg(f.svg, "Known title");
+  for (const auto& e : fs::directory_iterator(tmp.path()))
+    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
+}
+
+TEST(EvalPlot, BarChartWithErrorBars) {
+  const TempDir tmp;
+  Plot p;
+  p.title = "Bars";
+  p.xlabel = "measurement";
+  p.ylabel = "error (mm)";
+  p.categories = {"height", "waist"};
+  p.series = {{"one", {}, {1, -2}, {0.5, 0.5}}, {"two", {}, {3, 4}, {1, 1}}};
+  const PlotFiles f = write_plot(p, tmp.path(), "bars");
+  expect_svg(f.svg, "height");
+  expect_png(f.png);
+  EXPECT_NE(read_text_file(f.data).find("\"waist\" -2 0.5 4 1"), std::string::npos);
+}
+
+TEST(EvalPlot, MissingGnuplotIsAClearErrorNamingThePlot) {
+  const TempDir tmp;
+  PlotOptions o;
+  o.gnuplot = (tmp / "no-such-gnuplot").string();
+  try {
+    write_plot(known_plot(), tmp.path(), "lost", o);
+    FAIL() << "no error";
+  } catch (const IOError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("lost"), std::string::npos) << w;
+    EXPECT_NE(w.find("gnuplot-nox"), std::string::npos) << w;
+  }
+  // Nothing half-written: no picture, no temporary folder.
+  EXPECT_TRUE(fs::is_empty(tmp.path()));
+}
+
+TEST(EvalPlot, FailingGnuplotReportsItsErrorAndLeavesNoPicture) {
+  const TempDir tmp;
+  PlotOptions o;
+  o.png_terminal = "no_such_terminal";  // the SVG is drawn, then gnuplot fails
+  EXPECT_THROW(write_plot(known_plot(), tmp.path(), "broken", o), IOError);
+  EXPECT_TRUE(fs::is_empty(tmp.path()));
+}
+
+TEST(EvalPlot, BadPlotsAreInvalidInput) {
+  const TempDir tmp;
+  Plot p = known_plot();
+  p.series[0].y.pop_back();
+  EXPECT_THROW(write_plot(p, tmp.path(), "bad"), InvalidInput);
+  Plot q = known_plot();
+  q.series[1].y[0] = std::nan("");
+  EXPECT_THROW(write_plot(q, tmp.path(), "bad"), InvalidInput);
+  EXPECT_THROW(write_plot(Plot{}, tmp.path(), "empty"), InvalidInput);
+  EXPECT_THROW(write_plot(known_plot(), tmp.path(), "../escape"), InvalidInput);
+}
+
+}  // namespace
+}  // namespace bodyshape
