@@ -266,6 +266,14 @@ struct Trained {
   json info;
 };
 
+// The true body's measurements in the models' topology by the models' measurement template
+// (the subject's own standard-posture body as a proxy mesh), so that a measurement error is the
+// fit's and not the difference between the hm08 body's and the proxy's sections.
+Measurements truth_in_topology(const BodyFactory& f, const ShapeParameters& p, const Trained& t) {
+  const RiggedTemplate rt = subject_template(f, make_subject(f, p), t.ours.topology);
+  return measure_standard_posture(rt.V, t.ours.measurement);
+}
+
 struct FitOutcome {
   bool ok = false;
   std::string error;
@@ -288,6 +296,10 @@ class Context {
     take(sizes.database_subjects, v.database_subjects);
     take(sizes.database_postures, v.database_postures);
     take(sizes.test_subjects, v.test_subjects);
+    if (e == Experiment::kE1 && v.test_postures <= 0)  // every mesh of a smaller database
+      sizes.test_postures =
+          std::min(sizes.test_postures,
+                   v.database_postures > 0 ? v.database_postures : sizes.database_postures);
     take(sizes.test_postures, v.test_postures);
     take(sizes.frames, v.frames);
     take(sizes.voxel, v.voxel);
@@ -674,11 +686,13 @@ EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options) {
     generate_scan_set(factory, K, so);
     const ScanSetFiles set = read_scan_set(so.out);
     const std::vector<Mesh> scans = read_meshes(set.scans);
+    const Measurements truth = truth_in_topology(factory, person, t);
     json sj = {{"subject", s},
                {"seed", seed},
                {"male", male},
                {"clothes", so.clothes},
-               {"truth_mm", measurements_mm(set.truth)},
+               {"truth_mm", measurements_mm(truth)},
+               {"truth_hm08_mm", measurements_mm(set.truth)},
                {"scan_vertices", json::array()}};
     for (const Mesh& m : scans) sj["scan_vertices"].push_back(m.num_vertices());
     subjects.push_back(sj);
@@ -705,7 +719,7 @@ EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options) {
         for (const FrameFit& fr : f.run.frames)
           if (fr.ok) append(d, to_surface_mm(fr.body, in[size_t(fr.index)]));
         mean_dist = sample_stats(d).mean;
-        err = measurement_errors_mm(f.run.shape.measurements, set.truth);
+        err = measurement_errors_mm(f.run.shape.measurements, truth);
         if (mode >= 0) {
           append(dist[m][mode], d);
           for (int q = 0; q < 4; ++q) merr[m][mode][q].push_back(err[size_t(q)]);
@@ -762,7 +776,9 @@ EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options) {
       " postures (posture 0 standard); each scan fitted alone (single) and all of a subject's "
       "postures jointly (joint), true landmarks given on every scan; distances from result "
       "vertices to the closest scan point; measurement errors = estimate − truth of the "
-      "standard-posture body; subject 0 also fitted with its first k postures, k = 1.." +
+      "standard-posture body, truth measured on the true body in the models' topology by the same "
+      "template (truth_mm; truth_hm08_mm on the hm08 body); subject 0 also fitted with its first k "
+      "postures, k = 1.." +
       std::to_string(K);
   c.metrics["headline"] = {
       {"ours_single_mean_dist_to_scan_mm", sample_stats(dist[0][0]).mean},
@@ -1038,11 +1054,13 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
     generate_sequence(factory, motions[mi], N, so);
     const ScanSetFiles set = read_scan_set(so.out);
     const std::vector<Mesh> scans = read_meshes(set.scans);
+    const Measurements truth = truth_in_topology(factory, person, t);
     subjects.push_back({{"motion", motion},
                         {"seed", seed},
                         {"male", male},
                         {"clothes", so.clothes},
-                        {"truth_mm", measurements_mm(set.truth)}});
+                        {"truth_mm", measurements_mm(truth)},
+                        {"truth_hm08_mm", measurements_mm(set.truth)}});
     for (int m : {kOurs, kSscape}) {
       c.progress(std::string("fit ") + kMethod[m] + ": " + motion, 0, 1);
       const FitOutcome f = c.fit(m, t, FitMode::kSequence, scans, {set.landmarks[0]},
@@ -1063,7 +1081,7 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
           truth_all[m].push_back(st.mean);
           inside_all[m].push_back(in[m][mi][i]);
         }
-        const auto e = measurement_errors_mm(f.run.shape.measurements, set.truth);
+        const auto e = measurement_errors_mm(f.run.shape.measurements, truth);
         mcsv << kMethod[m] << ',' << motion;
         for (int q = 0; q < 4; ++q) {
           merr[m][q].push_back(e[size_t(q)]);
