@@ -203,6 +203,16 @@ TEST(Eval, E4QuickDressedMotion) {
     }
 }
 
+TEST(EvalCli, HelpAndUnknownExperiment) {
+  std::string out;
+  ASSERT_EQ(testing::run_cli("eval --help", &out), 0) << out;
+  EXPECT_NE(out.find("E1, E2, E3 or E4"), std::string::npos) << out;
+  EXPECT_NE(out.find("--quick"), std::string::npos) << out;
+  const TempDir tmp;
+  EXPECT_NE(testing::run_cli("eval E9 --out '" + tmp.path().string() + "'", &out), 0);
+  EXPECT_NE(out.find("unknown experiment \"E9\""), std::string::npos) << out;
+}
+
 TEST(EvalStats, SampleStatsAndDriftOnKnownValues) {
   const SampleStats s = sample_stats({4, 1, 3, 2});
   EXPECT_DOUBLE_EQ(s.mean, 2.5);
