@@ -49,9 +49,9 @@ std::vector<double> parse_weights(const std::string& text) {
 const CommandRegistrar kFit(300, [](CLI::App& app) {
   struct Args {
     std::string model, landmarks, out, mode = "sequence", weights, tracking = "markov",
-                                       method = "ours";
+                                       method = "ours", track_from = "fit";
     std::vector<std::string> frames;
-    bool resume = false, no_shape = false;
+    bool resume = false, no_shape = false, no_extrapolation = false;
     double snap = 0.05;
   };
   auto a = std::make_shared<Args>();
@@ -87,6 +87,14 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "frame's posture")
       ->capture_default_str()
       ->check(CLI::IsMember({"markov", "posture"}));
+  cmd->add_option("--track-from", a->track_from,
+                  "Centre of frame i's landmark label sets (markov tracking): fit = frame i-1's "
+                  "fitted landmarks; prediction = its predicted ones (paper §5.1)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"fit", "prediction"}));
+  cmd->add_flag("--no-extrapolation", a->no_extrapolation,
+                "Centre frame i's label sets on frame i-1's landmarks (the paper) instead of a "
+                "constant-velocity extrapolation of frames i-2, i-1");
   cmd->add_flag("--resume", a->resume,
                 "Continue an interrupted run in --out from its last finished frame");
   cmd->add_flag("--no-shape", a->no_shape,
@@ -112,6 +120,8 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.mode = parse_fit_mode(a->mode);
     fo.fit_shape = !a->no_shape;
     fo.tracking = parse_landmark_tracking(a->tracking);
+    fo.track_from_fit = a->track_from == "fit";
+    fo.extrapolate_motion = !a->no_extrapolation;
     if (!a->weights.empty()) fo.restriction.confidence = parse_weights(a->weights);
     const int n = static_cast<int>(a->frames.size());
     if (!fo.restriction.confidence.empty() && int(fo.restriction.confidence.size()) != n)

@@ -73,6 +73,7 @@ void save_frame_state(const fs::path& dir, const FrameFit& f, const std::string&
             {"landmarks_given", f.landmarks_given},
             {"landmark_snap", f.landmark_snap},
             {"landmarks", landmarks_json(f.landmarks)},
+            {"fitted_landmarks", landmarks_json(f.fitted_landmarks)},
             {"posture", posture_json(f.posture)},
             {"mean_distance", f.mean_distance},
             {"p95_distance", f.p95_distance},
@@ -107,6 +108,7 @@ std::optional<FrameFit> load_frame_state(const fs::path& dir, int index,
   f.landmarks_given = j.at("landmarks_given").get<bool>();
   f.landmark_snap = j.at("landmark_snap").get<double>();
   f.landmarks = landmarks_from_json(j.at("landmarks"));
+  f.fitted_landmarks = landmarks_from_json(j.at("fitted_landmarks"));
   f.posture = posture_from_json(j.at("posture"));
   f.mean_distance = j.at("mean_distance").get<double>();
   f.p95_distance = j.at("p95_distance").get<double>();
@@ -157,6 +159,7 @@ void write_fit_result(const fs::path& out, const FitRun& run, const Faces& F,
               {"shape_fit", f.shape_summary},
               {"restriction", f.restriction_summary}};
     if (f.ok) {
+      e["fitted_landmarks"] = landmarks_json(f.fitted_landmarks);
       e["mesh"] = "frames/" + frame_name(f.index, ".ply");
       e["mean_distance"] = f.mean_distance;
       e["p95_distance"] = f.p95_distance;

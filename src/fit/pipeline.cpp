@@ -78,8 +78,8 @@ double Fitter::scale_of(const Vertices& V) const {
 }
 
 FrameFit Fitter::fit_frame(const Mesh& scan, int index,
-                           const std::optional<LandmarkPositions>& given,
-                           const FrameFit* previous) const {
+                           const std::optional<LandmarkPositions>& given, const FrameFit* previous,
+                           const FrameFit* before) const {
   FrameFit f;
   f.index = index;
   const std::string source = "frame " + std::to_string(index);
@@ -93,11 +93,18 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     f.landmarks_given = true;
     f.landmarks = snap_landmarks(*given, tree, source, {}, &f.landmark_snap);
   } else if (track_by_posture) {
-    f.landmarks = previous->landmarks;  // replaced by the fitted template's below
+    f.landmarks = previous->fitted_landmarks;  // replaced by the fitted template's below
   } else {
     if (!previous) throw InvalidInput(source + ": no landmarks given and no previous frame");
+    const auto reference = [this](const FrameFit& x) {
+      return options_.track_from_fit ? x.fitted_landmarks : x.landmarks;
+    };
+    LandmarkPositions centre = reference(*previous);
+    if (options_.extrapolate_motion && before && previous->index == index - 1 &&
+        before->index == index - 2)
+      centre = 2 * centre - reference(*before);
     const LandmarkPredictionResult p =
-        predict_landmarks(model_.landmark_model, scan, previous->landmarks, options_.prediction);
+        predict_landmarks(model_.landmark_model, scan, centre, options_.prediction);
     f.landmarks = p.landmarks;
   }
   f.seconds.landmarks = since(t0);
@@ -151,6 +158,9 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
       f.fitted = posed;
       f.shape_summary = "skipped";
     }
+    for (int k = 0; k < kNumLandmarks; ++k)
+      f.fitted_landmarks.row(k) = scan.V.row(tree.nearest(
+          f.fitted.row(model_.rigged.landmark_vertex[static_cast<size_t>(k)]).transpose()));
     distance_to_scan(f.fitted, tree, f.mean_distance, f.p95_distance);
     f.ok = true;
   } catch (const InvalidInput&) {
@@ -258,6 +268,7 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
   FitRun run;
   run.frames.reserve(static_cast<size_t>(n));  // `previous` points into it
   const FrameFit* previous = nullptr;
+  const FrameFit* before = nullptr;  // the successful frame before `previous`
   for (int i = 0; i < n; ++i) {
     std::optional<FrameFit> f;
     if (callbacks.load) f = callbacks.load(i);
@@ -270,11 +281,14 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
         f->index = i;
         f->failure = "no landmarks: every earlier frame failed, nothing to track from";
       } else {
-        f = fitter.fit_frame(scans[static_cast<size_t>(i)], i, lm, previous);
+        f = fitter.fit_frame(scans[static_cast<size_t>(i)], i, lm, previous, before);
       }
     }
     run.frames.push_back(std::move(*f));
-    if (run.frames.back().ok) previous = &run.frames.back();
+    if (run.frames.back().ok) {
+      before = previous;
+      previous = &run.frames.back();
+    }
     run.failed += run.frames.back().ok ? 0 : 1;
     if (callbacks.finished) callbacks.finished(run.frames.back(), resumed);
   }

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <span>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/geodesic/canonical_form.h"
 #include "bodyshape/geodesic/disk_area.h"
 #include "bodyshape/geodesic/fast_marching.h"
+#include "bodyshape/mesh/subdivision.h"
 #include "bodyshape/mesh/topology.h"
 
 namespace bodyshape {
@@ -88,9 +90,13 @@ LandmarkModel train_landmark_model(const std::vector<Mesh>& meshes,
                          " is not in the common topology");
     }
     const FastMarching fm(m.V, m.F);
-    // Node potentials (paper §4.1): area of the geodesic disk / π a² at the 20 radii.
-    const Eigen::MatrixXd D =
-        disk_area_descriptors(fm, std::span<const int>(lv.data(), lv.size()), model.radii);
+    // Node potentials (paper §4.1): area of the geodesic disk / π a² at the 20 radii, measured
+    // on the smooth (subdivided) surface; subdivision keeps the landmark vertices' indices.
+    std::optional<FastMarching> fine;
+    if (options.descriptor_max_edge > 0)
+      fine.emplace(loop_subdivide_to(m, options.descriptor_max_edge));
+    const Eigen::MatrixXd D = disk_area_descriptors(
+        fine ? *fine : fm, std::span<const int>(lv.data(), lv.size()), model.radii);
     for (int k = 0; k < kNumLandmarks; ++k) desc[static_cast<size_t>(k)].row(i) = D.row(k);
     // Edge potentials: canonical form (Elad & Kimmel) by landmark MDS, of the component that
     // holds the landmarks (proxy meshes have separate parts such as eyes).

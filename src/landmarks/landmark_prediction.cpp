@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -13,6 +14,7 @@
 #include "bodyshape/geodesic/canonical_form.h"
 #include "bodyshape/geodesic/disk_area.h"
 #include "bodyshape/geodesic/fast_marching.h"
+#include "bodyshape/mesh/subdivision.h"
 #include "bodyshape/mesh/topology.h"
 
 namespace bodyshape {
@@ -43,19 +45,6 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
   }
   std::vector<int> old_index;
   const Mesh m = submesh(frame, keep, &old_index);
-  const int L = std::min<int>(o.labels, static_cast<int>(m.V.rows()));
-
-  // Label sets (paper §5.1): the L vertices nearest to each previous landmark.
-  std::array<std::vector<int>, kNumLandmarks> labels;
-  for (int k = 0; k < kNumLandmarks; ++k) {
-    const Eigen::VectorXd d2 = (m.V.rowwise() - previous.row(k)).rowwise().squaredNorm();
-    std::vector<int> idx(static_cast<size_t>(m.V.rows()));
-    std::iota(idx.begin(), idx.end(), 0);
-    std::partial_sort(idx.begin(), idx.begin() + L, idx.end(),
-                      [&](int a, int b) { return d2(a) < d2(b); });
-    labels[static_cast<size_t>(k)].assign(idx.begin(), idx.begin() + L);
-  }
-  // Node potentials: log N(descriptor) at every label.
   LandmarkPredictionResult r;
   using Clock = std::chrono::steady_clock;
   auto t_stage = Clock::now();
@@ -66,104 +55,175 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
     return s;
   };
   const FastMarching fm(m.V, m.F);
-  // Each distinct label vertex once (label sets of nearby landmarks can overlap): the
-  // descriptors are computed for `unique` and looked up through `slot`.
-  std::vector<int> unique;
-  for (const auto& l : labels) unique.insert(unique.end(), l.begin(), l.end());
-  std::sort(unique.begin(), unique.end());
-  unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
-  auto slot = [&unique](int v) {
-    return static_cast<Eigen::Index>(std::lower_bound(unique.begin(), unique.end(), v) -
-                                     unique.begin());
-  };
-  const Eigen::MatrixXd D = disk_area_descriptors(fm, unique, model.radii);
-  std::array<Eigen::VectorXd, kNumLandmarks> node;
-  for (int k = 0; k < kNumLandmarks; ++k) {
-    node[static_cast<size_t>(k)].resize(L);
-    for (int i = 0; i < L; ++i)
-      node[static_cast<size_t>(k)](i) = model.node[static_cast<size_t>(k)].log_density(
-          D.row(slot(labels[static_cast<size_t>(k)][static_cast<size_t>(i)])).transpose());
-  }
-  r.descriptor_seconds = lap();
-  // Edge potentials: the frame's canonical form aligned to the training canonical space by the
-  // previous landmarks (their nearest vertices: the first label of each set).
+  // Descriptors on the smooth surface, as in training (subdivision keeps the vertex indices).
+  std::optional<FastMarching> fine;
+  if (o.descriptor_max_edge > 0 && mean_edge_length(m.V, m.F) > o.descriptor_max_edge)
+    fine.emplace(loop_subdivide_to(m, o.descriptor_max_edge));
+
+  // Edge potentials need the frame's canonical form, aligned to the training canonical space by
+  // the previous landmarks (their nearest vertices). Landmark MDS places every vertex from its
+  // own distances to the sources, so embedding all vertices costs little beyond the marches.
   CanonicalFormOptions co;
   co.num_landmarks = std::min<int>(o.canonical_landmarks, static_cast<int>(m.V.rows()));
   co.seed = o.seed;
-  // Only the label vertices need canonical coordinates (landmark MDS places each vertex from
-  // its own distances to the sources), so only they are embedded.
-  const CanonicalFormResult cf = canonical_form(fm, unique, co);
+  const CanonicalFormResult cf = canonical_form(fm, co);
   LandmarkPositions prev_canon;
-  for (int k = 0; k < kNumLandmarks; ++k)
-    prev_canon.row(k) = cf.V.row(slot(labels[static_cast<size_t>(k)][0]));
-  const Eigen::Affine3d T = align_landmarks(prev_canon, model.reference, true);
-  // Aligned canonical position of every label, per landmark.
-  std::array<std::vector<Eigen::Vector3d>, kNumLandmarks> canon;
   for (int k = 0; k < kNumLandmarks; ++k) {
-    canon[static_cast<size_t>(k)].resize(static_cast<size_t>(L));
-    for (int i = 0; i < L; ++i)
-      canon[static_cast<size_t>(k)][static_cast<size_t>(i)] =
-          T * cf.V.row(slot(labels[static_cast<size_t>(k)][static_cast<size_t>(i)])).transpose();
+    Eigen::Index v = 0;
+    (m.V.rowwise() - previous.row(k)).rowwise().squaredNorm().minCoeff(&v);
+    prev_canon.row(k) = cf.V.row(v);
   }
+  const Eigen::Affine3d T = align_landmarks(prev_canon, model.reference, true);
   r.canonical_seconds = lap();
+
+  // Node potentials, computed once per vertex (label sets of nearby landmarks and of the two
+  // passes overlap).
+  std::vector<Eigen::Index> desc_row(static_cast<size_t>(m.V.rows()), -1);
+  double desc_seconds = 0;
+  Eigen::MatrixXd desc(0, model.radii.size());
+  auto ensure_descriptors = [&](const std::array<std::vector<int>, kNumLandmarks>& labels) {
+    std::vector<int> todo;
+    for (const auto& l : labels) {
+      for (int v : l) {
+        if (desc_row[static_cast<size_t>(v)] < 0) {
+          desc_row[static_cast<size_t>(v)] = desc.rows() + static_cast<Eigen::Index>(todo.size());
+          todo.push_back(v);
+        }
+      }
+    }
+    if (todo.empty()) return;
+    const auto t = Clock::now();
+    const Eigen::MatrixXd D = disk_area_descriptors(fine ? *fine : fm, todo, model.radii);
+    desc_seconds += std::chrono::duration<double>(Clock::now() - t).count();
+    desc.conservativeResize(desc.rows() + D.rows(), Eigen::NoChange);
+    desc.bottomRows(D.rows()) = D;
+  };
 
   // Exact max-product (Viterbi) on the tree in log space, rooted at head_top (node 0): the tree
   // edges are listed parent first in kLandmarkTree, so a reverse sweep visits children first.
-  std::array<Eigen::VectorXd, kNumLandmarks> belief = node;
-  std::array<Eigen::MatrixXi, kNumLandmarks - 1> back;  // back[e](parent label) = best child label
-  for (int e = kNumLandmarks - 2; e >= 0; --e) {
-    const auto [p, c] = kLandmarkTree[static_cast<size_t>(e)];
-    const Gaussian& g = model.edge[static_cast<size_t>(e)];
-    if (g.mean.size() != 4 || g.precision.rows() != 4 || g.precision.cols() != 4)
-      throw InvalidInput("landmark prediction: edge potential " + std::to_string(e) +
-                         " is not a 4-D Gaussian");
-    // Gaussian::log_density with fixed-size algebra (the same formula, no allocation per pair).
-    const Eigen::Vector4d mu = g.mean;
-    const Eigen::Matrix4d P = g.precision;
-    const double norm_const = g.log_det + 4 * std::log(2 * std::numbers::pi);
-    const auto& ca = canon[static_cast<size_t>(p)];
-    const auto& cc = canon[static_cast<size_t>(c)];
-    const Eigen::VectorXd& bc = belief[static_cast<size_t>(c)];
-    Eigen::VectorXd msg(L);
-    back[static_cast<size_t>(e)].resize(L, 1);
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < L; ++i) {
-      const Eigen::Vector3d a = ca[static_cast<size_t>(i)];
-      double best = -std::numeric_limits<double>::infinity();
-      int arg = 0;
-      for (int j = 0; j < L; ++j) {
-        const Eigen::Vector3d d = cc[static_cast<size_t>(j)] - a;
-        const double len = d.norm();
-        Eigen::Vector4d f;
-        f << len, len > 0 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::Zero();
-        const Eigen::Vector4d x = f - mu;
-        const double v = -0.5 * (x.dot(P * x) + norm_const) + bc(j);
-        if (v > best) {
-          best = v;
-          arg = j;
-        }
+  auto infer = [&](const std::array<std::vector<int>, kNumLandmarks>& labels,
+                   std::array<int, kNumLandmarks>& vertex) {
+    ensure_descriptors(labels);
+    std::array<Eigen::VectorXd, kNumLandmarks> belief;
+    std::array<std::vector<Eigen::Vector3d>, kNumLandmarks> canon;  // aligned, per label
+    for (int k = 0; k < kNumLandmarks; ++k) {
+      const auto& l = labels[static_cast<size_t>(k)];
+      belief[static_cast<size_t>(k)].resize(static_cast<Eigen::Index>(l.size()));
+      canon[static_cast<size_t>(k)].resize(l.size());
+      for (size_t i = 0; i < l.size(); ++i) {
+        belief[static_cast<size_t>(k)](static_cast<Eigen::Index>(i)) =
+            model.node[static_cast<size_t>(k)].log_density(
+                desc.row(desc_row[static_cast<size_t>(l[i])]).transpose());
+        canon[static_cast<size_t>(k)][i] = T * cf.V.row(l[i]).transpose();
       }
-      msg(i) = best;
-      back[static_cast<size_t>(e)](i, 0) = arg;
     }
-    belief[static_cast<size_t>(p)] += msg;
-  }
-  std::array<int, kNumLandmarks> choice{};
-  Eigen::Index root = 0;
-  r.log_potential = belief[0].maxCoeff(&root);
-  choice[0] = static_cast<int>(root);
-  for (int e = 0; e < kNumLandmarks - 1; ++e) {
-    const auto [p, c] = kLandmarkTree[static_cast<size_t>(e)];
-    choice[static_cast<size_t>(c)] =
-        back[static_cast<size_t>(e)](choice[static_cast<size_t>(p)], 0);
+    std::array<Eigen::VectorXi, kNumLandmarks - 1> back;  // back[e](parent label) = child label
+    for (int e = kNumLandmarks - 2; e >= 0; --e) {
+      const auto [p, c] = kLandmarkTree[static_cast<size_t>(e)];
+      const Gaussian& g = model.edge[static_cast<size_t>(e)];
+      if (g.mean.size() != 4 || g.precision.rows() != 4 || g.precision.cols() != 4)
+        throw InvalidInput("landmark prediction: edge potential " + std::to_string(e) +
+                           " is not a 4-D Gaussian");
+      // Gaussian::log_density with fixed-size algebra (the same formula, no allocation).
+      const Eigen::Vector4d mu = g.mean;
+      const Eigen::Matrix4d P = g.precision;
+      const double norm_const = g.log_det + 4 * std::log(2 * std::numbers::pi);
+      const auto& ca = canon[static_cast<size_t>(p)];
+      const auto& cc = canon[static_cast<size_t>(c)];
+      const Eigen::VectorXd& bc = belief[static_cast<size_t>(c)];
+      const auto np = static_cast<int>(ca.size()), nc = static_cast<int>(cc.size());
+      Eigen::VectorXd msg(np);
+      back[static_cast<size_t>(e)].resize(np);
+#pragma omp parallel for schedule(static)
+      for (int i = 0; i < np; ++i) {
+        const Eigen::Vector3d a = ca[static_cast<size_t>(i)];
+        double best = -std::numeric_limits<double>::infinity();
+        int arg = 0;
+        for (int j = 0; j < nc; ++j) {
+          const Eigen::Vector3d d = cc[static_cast<size_t>(j)] - a;
+          const double len = d.norm();
+          Eigen::Vector4d f;
+          f << len, len > 0 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::Zero();
+          const Eigen::Vector4d x = f - mu;
+          const double v = -0.5 * (x.dot(P * x) + norm_const) + bc(j);
+          if (v > best) {
+            best = v;
+            arg = j;
+          }
+        }
+        msg(i) = best;
+        back[static_cast<size_t>(e)](i) = arg;
+      }
+      belief[static_cast<size_t>(p)] += msg;
+    }
+    std::array<int, kNumLandmarks> choice{};
+    Eigen::Index root = 0;
+    const double log_potential = belief[0].maxCoeff(&root);
+    choice[0] = static_cast<int>(root);
+    for (int e = 0; e < kNumLandmarks - 1; ++e) {
+      const auto [p, c] = kLandmarkTree[static_cast<size_t>(e)];
+      choice[static_cast<size_t>(c)] = back[static_cast<size_t>(e)](choice[static_cast<size_t>(p)]);
+    }
+    for (int k = 0; k < kNumLandmarks; ++k)
+      vertex[static_cast<size_t>(k)] =
+          labels[static_cast<size_t>(k)][static_cast<size_t>(choice[static_cast<size_t>(k)])];
+    return log_potential;
+  };
+
+  // Label sets (paper §5.1): the L vertices nearest to each previous landmark, or L vertices
+  // spread over a ball around it (label_radius).
+  const int L = std::min<int>(o.labels, static_cast<int>(m.V.rows()));
+  auto nearest = [&](const Eigen::RowVector3d& x) {
+    const Eigen::VectorXd d2 = (m.V.rowwise() - x).rowwise().squaredNorm();
+    std::vector<int> idx(static_cast<size_t>(m.V.rows()));
+    std::iota(idx.begin(), idx.end(), 0);
+    std::partial_sort(idx.begin(), idx.begin() + L, idx.end(),
+                      [&](int a, int b) { return d2(a) < d2(b); });
+    return std::vector<int>(idx.begin(), idx.begin() + L);
+  };
+  auto spread = [&](const Eigen::RowVector3d& x) {
+    const Eigen::VectorXd d2 = (m.V.rowwise() - x).rowwise().squaredNorm();
+    std::vector<int> ball;
+    Eigen::Index v0 = 0;
+    d2.minCoeff(&v0);
+    for (Eigen::Index v = 0; v < m.V.rows(); ++v) {
+      if (d2(v) <= o.label_radius * o.label_radius) ball.push_back(static_cast<int>(v));
+    }
+    if (static_cast<int>(ball.size()) <= L) return ball.empty() ? nearest(x) : ball;
+    // Farthest-point order from the nearest vertex (Euclidean; the ball is small).
+    std::vector<int> out = {static_cast<int>(v0)};
+    Eigen::VectorXd gap(static_cast<Eigen::Index>(ball.size()));
+    for (size_t i = 0; i < ball.size(); ++i)
+      gap(static_cast<Eigen::Index>(i)) = (m.V.row(ball[i]) - m.V.row(v0)).squaredNorm();
+    while (static_cast<int>(out.size()) < L) {
+      Eigen::Index far = 0;
+      gap.maxCoeff(&far);
+      const int v = ball[static_cast<size_t>(far)];
+      out.push_back(v);
+      for (size_t i = 0; i < ball.size(); ++i)
+        gap(static_cast<Eigen::Index>(i)) = std::min(gap(static_cast<Eigen::Index>(i)),
+                                                     (m.V.row(ball[i]) - m.V.row(v)).squaredNorm());
+    }
+    return out;
+  };
+  std::array<std::vector<int>, kNumLandmarks> labels;
+  for (int k = 0; k < kNumLandmarks; ++k)
+    labels[static_cast<size_t>(k)] =
+        o.label_radius > 0 ? spread(previous.row(k)) : nearest(previous.row(k));
+  std::array<int, kNumLandmarks> vertex{};
+  r.log_potential = infer(labels, vertex);
+  if (o.refine) {
+    for (int k = 0; k < kNumLandmarks; ++k)
+      labels[static_cast<size_t>(k)] = nearest(m.V.row(vertex[static_cast<size_t>(k)]));
+    r.log_potential = infer(labels, vertex);
   }
   for (int k = 0; k < kNumLandmarks; ++k) {
-    const int v =
-        labels[static_cast<size_t>(k)][static_cast<size_t>(choice[static_cast<size_t>(k)])];
+    const int v = vertex[static_cast<size_t>(k)];
     r.vertex[static_cast<size_t>(k)] = old_index[static_cast<size_t>(v)];
     r.landmarks.row(k) = m.V.row(v);
   }
-  r.inference_seconds = lap();
+  r.descriptor_seconds = desc_seconds;
+  r.inference_seconds = lap() - desc_seconds;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -128,6 +128,11 @@ struct FrameWriter {
   const Subject& subject;
   const ProxyFit* proxy;
   std::vector<const ProxyFit*> garments;
+  /// Landmark vertices of the truth's topology: hm08's, or the proxy's (its versioned landmark
+  /// vertices, DESIGN §4), so that the truth is what a model of that topology is given and
+  /// tracks (a proxy vertex lies ~2 cm from the hm08 landmark it stands for on a 1605-vertex
+  /// proxy; measuring against hm08's would put that offset into every landmark error).
+  std::array<int, kNumLandmarks> landmark_vertex{};
   NoiseOptions noise;
   std::vector<LandmarkPositions> landmarks;
   json frames = json::array();
@@ -160,7 +165,9 @@ struct FrameWriter {
     const Mesh truth = proxy ? posed_proxy(factory, *proxy, subject, posed) : body;
     write_ply(o.out / "truth/bodies" / name, truth);
     // Landmarks projected onto the scan: the scan vertex nearest to the true landmark vertex.
-    const LandmarkPositions on_body = landmark_positions(body.V, hm08_landmarks());
+    LandmarkPositions on_body;
+    for (int k = 0; k < kNumLandmarks; ++k)
+      on_body.row(k) = truth.V.row(landmark_vertex[static_cast<size_t>(k)]);
     LandmarkPositions on_scan;
     for (int k = 0; k < kNumLandmarks; ++k) {
       Eigen::Index best = 0;
@@ -191,12 +198,13 @@ ScanSetResult generate(const BodyFactory& factory, const ScanSetOptions& o, int 
   const ShapeParameters shape =
       o.shape ? *o.shape : sample_population(1, o.seed, factory.model()).front();
   const Subject subject = make_subject(factory, shape);
-  FrameWriter w{factory, o, subject, nullptr, {}, {}, {}, json::array()};
+  FrameWriter w{factory, o, subject, nullptr, {}, hm08_landmarks().vertex, {}, {}, json::array()};
   if (o.resolution != "full") {
     if (o.resolution.rfind("proxy:", 0) != 0) {
       throw InvalidInput("--resolution must be full or proxy:NAME, not \"" + o.resolution + "\"");
     }
     w.proxy = &factory.proxy(factory.proxy_path(o.resolution.substr(6)));
+    w.landmark_vertex = subject_template(factory, subject, o.resolution).landmark_vertex;
   }
   for (const auto& c : o.clothes) w.garments.push_back(&factory.proxy(factory.clothes_path(c)));
   if (!o.noise.empty()) {

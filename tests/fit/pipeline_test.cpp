@@ -89,9 +89,11 @@ TEST(Pipeline, BareBodyInTheStandardPostureWithTrueLandmarks) {
 }
 
 // The first frames of the paper's 31-frame squat, landmarks given on frame 0 only, tracked by
-// both methods of LandmarkTracking. Asserted: every frame is fitted and stays on its scan.
-// Measured, not yet good (see the printed numbers and docs/RESULTS.md): the predicted landmarks
-// drift by centimetres per frame on these scans, far from the 3 cm.
+// both methods of LandmarkTracking. Asserted: every frame is fitted and stays on its scan, and
+// the fitted landmarks (T_i's landmark vertices) of both trackers stay within the 3 cm.
+// The Markov network's raw predictions on these coarse (15 mm) scans are printed, not asserted:
+// measured 66–78 mm (2026-12-13), against 28 mm on the whole squat at 5 mm (docs/RESULTS.md,
+// "Landmark tracking, session 3"): the scanner's smoothing at 15 mm changes the small disks.
 TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
   const TempDir tmp;
   ScanSetOptions o;
@@ -99,6 +101,7 @@ TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
   o.seed = 902;
   o.resolution = proxy_test_model().topology;
   o.scanner.voxel_size = 0.015;
+  o.max_frames = 4;
   generate_sequence(test_factory(), Motion::kSquat, 31, o);
   const ScanSetFiles set = read_scan_set(o.out);
   std::vector<Mesh> scans;
@@ -114,12 +117,14 @@ TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
       const FrameFit& f = run.frames[i];
       EXPECT_FALSE(f.landmarks_given);
       const double lm = (f.landmarks - set.landmarks[i]).rowwise().norm().mean();
+      const double fitted = (f.fitted_landmarks - set.landmarks[i]).rowwise().norm().mean();
       const Mesh truth = read_mesh(set.truth_bodies[i]);
       std::cout << "[ measured ] tracking " << to_string(tracking) << ", frame " << i
-                << ": landmark error " << lm * 1000 << " mm, vertex error "
-                << vertex_error(f.body, truth.V) * 1000 << " mm, to scan " << f.mean_distance * 1000
-                << " mm\n";
+                << ": landmark error " << lm * 1000 << " mm (fitted " << fitted * 1000
+                << " mm), vertex error " << vertex_error(f.body, truth.V) * 1000 << " mm, to scan "
+                << f.mean_distance * 1000 << " mm\n";
       EXPECT_TRUE(f.body.allFinite());
+      EXPECT_LT(fitted, 0.03);
       EXPECT_LT(f.mean_distance, 0.05);
     }
   }

@@ -1,5 +1,6 @@
 #include "bodyshape/landmarks/landmark_model.h"
 #include "bodyshape/landmarks/landmark_prediction.h"
+#include "bodyshape/mesh/subdivision.h"
 #include "bodyshape/synth/scan_set.h"
 
 #include <gtest/gtest.h>
@@ -85,12 +86,14 @@ TEST(LandmarkModel, TrueLandmarksRankHighOnHeldOutSubjects) {
   }
   LandmarkModelOptions o;
   o.canonical_landmarks = 150;
+  o.descriptor_max_edge = 0.01;  // two Loop steps of the proxy (the default's three: 4x slower)
   const LandmarkModel model = train_landmark_model(train, lv, o);
   int top5 = 0, total = 0;
   std::vector<int> ranks;
   for (const auto& subject : test) {
     for (const Mesh& m : subject) {
-      const FastMarching fm(m.V, m.F);
+      // Descriptors on the smooth surface, as training and prediction measure them.
+      const FastMarching fm(loop_subdivide_to(m, o.descriptor_max_edge));
       for (int k = 0; k < kNumLandmarks; ++k) {
         const Eigen::RowVector3d p = m.V.row(lv[size_t(k)]);
         std::vector<std::pair<double, int>> near;
@@ -142,6 +145,7 @@ TEST(LandmarkModel, TrueLandmarksRankHighOnHeldOutSubjects) {
     if (i > 0) {
       LandmarkPredictionOptions po;
       po.canonical_landmarks = 150;
+      po.descriptor_max_edge = o.descriptor_max_edge;
       const LandmarkPredictionResult r = predict_landmarks(model, m, prev, po);
       const double err = (r.landmarks - truth).rowwise().norm().mean();
       sum += err;

@@ -55,7 +55,20 @@ struct FitOptions {
   SolverKind landmark_solver = SolverKind::kLbfgs;
   ShapeFitOptions shape;                 ///< step 3
   LandmarkPredictionOptions prediction;  ///< step 1 on frames 2..n (sequence mode)
-  RestrictionOptions restriction;        ///< step 4; `confidence` = the --weights
+  /// Frame i's label sets are centred on frame i−1's fitted landmarks (the landmark vertices of
+  /// T_{i−1} after steps 2–3, snapped to the scan) instead of its predicted ones (false, the
+  /// paper's §5.1). The fit pools the predictions with the whole scan's evidence, so its
+  /// landmarks err less, and an error of one prediction does not carry over to the next
+  /// frame's candidates (measured: docs/RESULTS.md, "Landmark tracking, session 3").
+  bool track_from_fit = true;
+  /// Label sets of frame i are centred on a constant-velocity extrapolation of the last two
+  /// frames' landmarks, 2 l_{i−1} − l_{i−2} (when frames i−2, i−1 were both fitted), instead of
+  /// l_{i−1} (false, the paper). The paper's 200 nearest vertices of a 5 mm scan reach 3–5 cm,
+  /// while the upper body moves up to 8 cm per frame in the middle of the 31-frame squat, so
+  /// without a motion model the true position is not among the candidates (docs/RESULTS.md,
+  /// "Landmark tracking, session 3").
+  bool extrapolate_motion = true;
+  RestrictionOptions restriction;  ///< step 4; `confidence` = the --weights
   /// Step 3 can be skipped (then T_i is the posture-fitted template): the ablation of the
   /// shape-fitting step.
   bool fit_shape = true;
@@ -83,9 +96,12 @@ struct StageSeconds {
 struct FrameFit {
   int index = 0;
   bool ok = false;
-  std::string failure;           ///< why the frame failed (empty if ok)
-  bool landmarks_given = false;  ///< given by the user (else predicted)
-  LandmarkPositions landmarks = LandmarkPositions::Zero();
+  std::string failure;                                      ///< why the frame failed (empty if ok)
+  bool landmarks_given = false;                             ///< given by the user (else predicted)
+  LandmarkPositions landmarks = LandmarkPositions::Zero();  ///< step 1: given or predicted
+  /// After step 3: the fitted T_i's landmark vertices, snapped to the scan. The next frame's
+  /// label sets are centred on these (FitOptions::track_from_fit).
+  LandmarkPositions fitted_landmarks = LandmarkPositions::Zero();
   double landmark_snap = 0;  ///< largest move of a given landmark onto the scan, metres
   Posture posture;           ///< step 2
   Vertices fitted;           ///< T_i after step 3 (posed template if step 3 is off)
@@ -119,8 +135,9 @@ class Fitter {
   /// fitted frame of a sequence (its landmarks and posture start this one). A frame whose
   /// optimisation breaks down is returned with ok = false and the reason; bad input (landmarks
   /// far from the scan, a scan in another topology) throws InvalidInput.
+  /// `before` is the successful frame before `previous` (for FitOptions::extrapolate_motion).
   FrameFit fit_frame(const Mesh& scan, int index, const std::optional<LandmarkPositions>& given,
-                     const FrameFit* previous) const;
+                     const FrameFit* previous, const FrameFit* before = nullptr) const;
 
   /// Step 4 over the frames with ok = true: sets every such frame's body (and its distances to
   /// its scan, `scans[i]` for frames[i]) and returns the shape estimate. InvalidInput if no frame

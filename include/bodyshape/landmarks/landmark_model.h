@@ -32,6 +32,13 @@ Gaussian fit_gaussian(const Eigen::MatrixXd& samples, double ridge = 1e-3);
 struct LandmarkModelOptions {
   int canonical_landmarks = 300;  ///< farthest-point sources of the canonical form (DESIGN §4)
   double ridge = 1e-3;            ///< covariance regularisation of every Gaussian
+  /// Node descriptors are measured on the training meshes Loop-subdivided until their mean edge
+  /// is at most this (metres; 0 = on the meshes as they are, the paper's reading). Fast
+  /// marching underestimates disks a few edges wide and a coarse mesh has cone points a scan
+  /// lacks, so descriptors of a coarse template and of a dense scan disagree otherwise
+  /// (docs/RESULTS.md, "Landmark descriptors at scan resolution"). Scans coarser than this are
+  /// subdivided the same way at prediction (LandmarkPredictionOptions::descriptor_max_edge).
+  double descriptor_max_edge = 0.006;
   std::uint64_t seed = 0;
   /// Called after each training mesh (done, total) from the calling thread: the canonical forms
   /// make this the slow stage of training at full resolution (about a second per mesh).

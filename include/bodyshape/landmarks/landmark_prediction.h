@@ -11,13 +11,26 @@ namespace bodyshape {
 
 struct LandmarkPredictionOptions {
   int labels = 200;  ///< label set size per landmark (paper §5.1: 200)
+  /// Where the labels are taken from. 0: the `labels` vertices nearest to the previous landmark
+  /// (paper §5.1). > 0 (metres): `labels` vertices spread by farthest-point sampling over the
+  /// frame's vertices within this distance of the previous landmark. On a dense scan the 200
+  /// nearest vertices cover a disk of about 3 cm, less than a limb moves between frames of a
+  /// fast motion, so the true position is not a candidate; a spread set keeps the paper's
+  /// label count (and inference cost) over a larger reach.
+  double label_radius = 0;
+  /// After the first inference, a second one over the `labels` vertices nearest to each first
+  /// answer (coarse to fine; useful with a spread label set, whose spacing is ~1 cm).
+  bool refine = false;
   /// Sources of the frame's canonical form (DESIGN §4: a few hundred). Its cost is one full
   /// fast march per source, about half of a prediction at 300; fewer sources are proportionally
   /// cheaper. Measured (LandmarkModel.TrueLandmarksRankHighOnHeldOutSubjects, model trained with
   /// 150, 1605-vertex proxy squat): mean tracking error 14.4 / 13.3 / 13.1 / 13.1 / 14.0 mm with
   /// 300 / 150 / 100 / 50 / 25 sources at prediction.
-  int canonical_landmarks = 300;
+  int canonical_landmarks = 100;
   std::uint64_t seed = 0;
+  /// Frames whose mean edge is longer (metres) are Loop-subdivided for the node descriptors, as
+  /// the training meshes are (LandmarkModelOptions::descriptor_max_edge; 0 = never).
+  double descriptor_max_edge = 0.006;
 };
 
 struct LandmarkPredictionResult {
