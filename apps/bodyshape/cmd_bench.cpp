@@ -5,6 +5,8 @@
 #include <omp.h>
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -146,10 +148,56 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       base = fit_sscape_scans(*sscape, scans, {set.landmarks.front()});
     }
 
+    // Accuracy against the generator's truth (issue 5's tracking checks): per frame the mean
+    // distance of the step-1 landmarks and of the fitted T_i's landmark vertices to the true
+    // landmarks (frames 2..n), and of the body's vertices to the true body's; drift = the
+    // largest |e(i) − e(n+1−i)| (the squat is symmetric about its middle frame).
+    struct Accuracy {
+      std::vector<double> landmarks, fitted_landmarks, body;  // metres, NaN if failed/given
+      double mean(const std::vector<double>& v, size_t from) const {
+        double sum = 0;
+        int k = 0;
+        for (size_t i = from; i < v.size(); ++i)
+          if (std::isfinite(v[i])) sum += v[i], ++k;
+        return k ? sum / k : std::nan("");
+      }
+      // Pairs (i, n−1−i), 0-based, from frame `from` (1 for landmarks: frame 0's are given).
+      static double drift(const std::vector<double>& v, size_t from) {
+        double d = 0;
+        for (size_t i = from; i + 1 + i < v.size(); ++i)
+          if (std::isfinite(v[i]) && std::isfinite(v[v.size() - 1 - i]))
+            d = std::max(d, std::abs(v[i] - v[v.size() - 1 - i]));
+        return d;
+      }
+      json to_json() const {
+        return {{"landmark_error_mm", 1000 * mean(landmarks, 1)},
+                {"fitted_landmark_error_mm", 1000 * mean(fitted_landmarks, 1)},
+                {"body_error_mm", 1000 * mean(body, 0)},
+                {"landmark_drift_mm", 1000 * drift(landmarks, 1)},
+                {"fitted_landmark_drift_mm", 1000 * drift(fitted_landmarks, 1)},
+                {"body_drift_mm", 1000 * drift(body, 0)}};
+      }
+    };
+    const auto accuracy = [&](const FitRun& r) {
+      Accuracy acc;
+      for (const FrameFit& f : r.frames) {
+        const LandmarkPositions& t = set.landmarks[size_t(f.index)];
+        const bool tracked = f.ok && f.index > 0;
+        acc.landmarks.push_back(tracked ? (f.landmarks - t).rowwise().norm().mean() : NAN);
+        acc.fitted_landmarks.push_back(tracked ? (f.fitted_landmarks - t).rowwise().norm().mean()
+                                               : NAN);
+        acc.body.push_back(
+            f.ok ? (f.body - read_mesh(set.truth_bodies[size_t(f.index)]).V).rowwise().norm().mean()
+                 : NAN);
+      }
+      return acc;
+    };
+    const Accuracy acc = accuracy(run);
+
     // Per-frame table.
     std::ostringstream csv;
     csv << "frame,scan_vertices,landmarks_s,posture_s,shape_s,restriction_s,total_s,"
-           "mean_distance_m,status\n";
+           "mean_distance_m,landmark_error_m,fitted_landmark_error_m,body_error_m,status\n";
     StageSeconds sum;
     json frames = json::array();
     std::cout << "frame  scan V   landmarks  posture   shape  restrict   total  dist(mm)\n";
@@ -157,7 +205,9 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       const auto nv = scans[size_t(f.index)].num_vertices();
       csv << f.index << ',' << nv << ',' << f.seconds.landmarks << ',' << f.seconds.posture << ','
           << f.seconds.shape << ',' << f.seconds.restriction << ',' << f.seconds.total() << ','
-          << f.mean_distance << ',' << (f.ok ? "ok" : "failed") << "\n";
+          << f.mean_distance << ',' << acc.landmarks[size_t(f.index)] << ','
+          << acc.fitted_landmarks[size_t(f.index)] << ',' << acc.body[size_t(f.index)] << ','
+          << (f.ok ? "ok" : "failed") << "\n";
       std::cout << std::setw(5) << f.index << std::setw(8) << nv << std::fixed
                 << std::setprecision(3) << std::setw(11) << f.seconds.landmarks << std::setw(9)
                 << f.seconds.posture << std::setw(8) << f.seconds.shape << std::setw(10)
@@ -176,7 +226,8 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
               << " s\n"
               << "template " << model.num_vertices() << " vertices, " << model.rigged.F.rows()
               << " faces; peak RSS " << peak_rss_mib() << " MiB; threads " << omp_get_max_threads()
-              << "\n";
+              << "\n"
+              << "accuracy vs truth: " << acc.to_json().dump() << "\n";
     json jb = nullptr;
     if (base) {
       StageSeconds bs;
@@ -189,7 +240,10 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       std::cout << "S-SCAPE baseline: per frame " << bs.total() / m << " s (tracking "
                 << bs.landmarks / m << " s, joint fit " << bs.shape / m << " s); training "
                 << sscape_train_seconds << " s; " << base->summary() << "\n";
+      const json ba = accuracy(*base).to_json();
+      std::cout << "S-SCAPE accuracy vs truth: " << ba.dump() << "\n";
       jb = {{"mean_seconds_per_frame", bs.total() / m},
+            {"accuracy", ba},
             {"train_seconds", sscape_train_seconds},
             {"failed", base->failed},
             {"summary", base->summary()}};
@@ -207,6 +261,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
                       {"restriction", sum.restriction / n},
                       {"total", sum.total() / n}}},
                     {"train_seconds", train_seconds},
+                    {"accuracy", acc.to_json()},
                     {"peak_rss_mib", peak_rss_mib()},
                     {"summary", run.summary()}};
     write_text_atomic(out / "bench.json", j.dump(2) + "\n");

@@ -905,7 +905,7 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
   json cj = json::array();
   std::ostringstream csv;
   csv << "method,condition,frame,mean_dist_to_clean_mm,sd_dist_to_clean_mm,"
-         "mean_truth_error_mm,status\n";
+         "mean_truth_error_mm,landmark_error_mm,fitted_landmark_error_mm,status\n";
   // [method][condition][frame]
   std::vector<std::vector<std::vector<double>>> mean(2), sd(2), truth(2);
   json per_method;
@@ -939,6 +939,9 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
       const FitOutcome f = c.fit(m, t, FitMode::kSequence, scans, {set.landmarks[0]},
                                  std::string("e3_") + cond.name, files);
       std::vector<double> fm(size_t(N), nan()), fs(size_t(N), nan()), ft(size_t(N), nan());
+      // Landmark tracking (issue 5: within 3 cm of the truth on average): the step-1 landmarks
+      // and the fitted T_i's landmark vertices, mean over the 14, per tracked frame.
+      std::vector<double> lp(size_t(N), nan()), lf(size_t(N), nan());
       std::vector<double> pooled;
       int failed = 0;
       if (f.ok) {
@@ -954,6 +957,11 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
           ft[size_t(fr.index)] =
               sample_stats(to_truth_mm(fr.body, read_mesh(set.truth_bodies[size_t(fr.index)]).V))
                   .mean;
+          const LandmarkPositions& truth_lm = set.landmarks[size_t(fr.index)];
+          if (fr.index > 0) {
+            lp[size_t(fr.index)] = 1000 * (fr.landmarks - truth_lm).rowwise().norm().mean();
+            lf[size_t(fr.index)] = 1000 * (fr.fitted_landmarks - truth_lm).rowwise().norm().mean();
+          }
           append(pooled, d);
         }
       } else {
@@ -961,15 +969,22 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
       }
       for (int i = 0; i < N; ++i)
         csv << kMethod[m] << ',' << cond.name << ',' << i + 1 << ',' << fmt(fm[size_t(i)]) << ','
-            << fmt(fs[size_t(i)]) << ',' << fmt(ft[size_t(i)]) << ','
-            << (std::isnan(fm[size_t(i)]) ? "failed" : "ok") << "\n";
+            << fmt(fs[size_t(i)]) << ',' << fmt(ft[size_t(i)]) << ',' << fmt(lp[size_t(i)]) << ','
+            << fmt(lf[size_t(i)]) << ',' << (std::isnan(fm[size_t(i)]) ? "failed" : "ok") << "\n";
       const std::vector<double> drift = drift_pairs(fm);
-      std::vector<double> truth_ok;
-      for (double x : ft)
-        if (!std::isnan(x)) truth_ok.push_back(x);
+      auto finite_only = [](const std::vector<double>& v) {
+        std::vector<double> out;
+        for (double x : v)
+          if (!std::isnan(x)) out.push_back(x);
+        return out;
+      };
+      const std::vector<double> truth_ok = finite_only(ft);
       per_method[kMethod[m]][cond.name] = {
           {"distance_to_clean_mm", to_json(sample_stats(pooled))},
           {"truth_error_mm_per_frame_mean", to_json(sample_stats(truth_ok))},
+          {"truth_error_drift_mm", to_json(sample_stats(drift_pairs(ft)))},
+          {"landmark_error_mm", to_json(sample_stats(finite_only(lp)))},
+          {"fitted_landmark_error_mm", to_json(sample_stats(finite_only(lf)))},
           {"drift_mm", to_json(sample_stats(drift))},
           {"frames_failed", failed},
           {"seconds", f.seconds}};

@@ -177,6 +177,9 @@ TEST(Eval, E3QuickNoisySquat) {
       // Every frame's vertices measured; (N−1)/2 drift pairs.
       EXPECT_GT(j["distance_to_clean_mm"]["count"].get<int>(), 0) << method << cond;
       EXPECT_EQ(j["drift_mm"]["count"], (s.frames - 1) / 2) << method << cond;
+      // Landmarks measured on every tracked frame (frames 2..N).
+      EXPECT_EQ(j["landmark_error_mm"]["count"], s.frames - 1) << method << cond;
+      EXPECT_EQ(j["fitted_landmark_error_mm"]["count"], s.frames - 1) << method << cond;
     }
   // The corruptions happened: holes and outliers change the scans.
   EXPECT_NE(m["conditions"][3]["frames"][0].get<std::string>().find("hole"), std::string::npos);
