@@ -83,4 +83,32 @@ const Model& proxy_test_model() {
   return model;
 }
 
+const Model& full_test_model() {
+  static std::once_flag once;
+  static Model model;
+  std::call_once(once, [] {
+    const fs::path cache = cache_dir();
+    const fs::path file = cache / "full_model.npz";
+    if (fs::exists(file)) {
+      model = read_model(file);
+      return;
+    }
+    const TempDir tmp;
+    DatabaseOptions o;
+    o.out = tmp / "db";
+    o.subjects = 8;
+    o.postures = 3;
+    o.seed = 11;
+    o.resolution = "full";
+    generate_database(test_factory(), o);
+    TrainOptions to;
+    to.assets_dir = makehuman_dir();
+    to.landmark.canonical_landmarks = 150;
+    model = train_model(read_database(tmp / "db"), to).model;
+    fs::create_directories(cache);
+    write_model(model, file);  // atomic: concurrent test processes may race harmlessly
+  });
+  return model;
+}
+
 }  // namespace bodyshape::testing

@@ -25,4 +25,9 @@ const SscapeModelFile& proxy_test_sscape_model();
 /// Writes that database (8 subjects × 3 postures, seed 11, proxy:female1605) to `out`.
 void generate_proxy_test_database(const std::filesystem::path& out);
 
+/// The same database (8 subjects × 3 postures, seed 11) at full resolution (the hm08 body, 13380
+/// vertices) and a model trained on it (150 canonical-form sources, as proxy_test_model()),
+/// cached the same way. Training takes about a minute on the shared 2-core machine.
+const Model& full_test_model();
+
 }  // namespace bodyshape::testing
