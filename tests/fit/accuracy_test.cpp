@@ -255,7 +255,7 @@ TEST(FitAccuracy, DressedFivePosturesJointFitSpreadsLessThanSingleScans) {
 }
 
 // The "height within 2 cm of the truth". Fails with the default options (measured
-// 2026-12-13: −53 mm; docs/RESULTS.md, "Fitting accuracy checks (session 3)"): the scale s of
+// 2026-12-13: −64 mm; docs/RESULTS.md, "Fitting accuracy checks (session 3)"): the scale s of
 // the estimate is the mean of the fitted frames' s, and s (average geodesic distance) is not
 // posture invariant — the true posed bodies' s is 1–4.5 % below the standard posture's. Disabled
 // until the restriction takes s in the standard posture; run with
