@@ -81,7 +81,11 @@ if(BODYSHAPE_BUILD_TESTS)
   target_compile_definitions(bodyshape_tests PRIVATE
     BODYSHAPE_CLI_PATH="$<TARGET_FILE:bodyshape_cli>")
   add_dependencies(bodyshape_tests bodyshape_cli)
-  gtest_discover_tests(bodyshape_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+  # OMP_WAIT_POLICY=passive: ctest -j runs several OpenMP processes on few cores, where GCC's
+  # default spin-waiting threads take the cores from each other (BM_HumanEnergyAndGradient on a
+  # loaded 2-core machine: 36.6 ms with 2 spinning threads, 3.7 ms passive; docs/RESULTS.md).
+  gtest_discover_tests(bodyshape_tests DISCOVERY_TIMEOUT 120
+                       PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endif()
 
 if(BODYSHAPE_BUILD_BENCH)
