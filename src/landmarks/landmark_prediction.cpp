@@ -76,8 +76,7 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
   const Eigen::Affine3d T = align_landmarks(prev_canon, model.reference, true);
   r.canonical_seconds = lap();
 
-  // Node potentials, computed once per vertex (label sets of nearby landmarks and of the two
-  // passes overlap).
+  // Node potentials, computed once per vertex (label sets of nearby landmarks overlap).
   std::vector<Eigen::Index> desc_row(static_cast<size_t>(m.V.rows()), -1);
   double desc_seconds = 0;
   Eigen::MatrixXd desc(0, model.radii.size());
@@ -170,53 +169,21 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
     return log_potential;
   };
 
-  // Label sets (paper §5.1): the L vertices nearest to each previous landmark, or L vertices
-  // spread over a ball around it (label_radius).
+  // Label sets (paper §5.1): the L vertices nearest to each previous landmark. (Spreading the
+  // same L labels over a larger ball was measured worse: more wrong candidates for the same
+  // potentials; docs/RESULTS.md, "Landmark tracking, session 3".)
   const int L = std::min<int>(o.labels, static_cast<int>(m.V.rows()));
-  auto nearest = [&](const Eigen::RowVector3d& x) {
-    const Eigen::VectorXd d2 = (m.V.rowwise() - x).rowwise().squaredNorm();
+  std::array<std::vector<int>, kNumLandmarks> labels;
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    const Eigen::VectorXd d2 = (m.V.rowwise() - previous.row(k)).rowwise().squaredNorm();
     std::vector<int> idx(static_cast<size_t>(m.V.rows()));
     std::iota(idx.begin(), idx.end(), 0);
     std::partial_sort(idx.begin(), idx.begin() + L, idx.end(),
                       [&](int a, int b) { return d2(a) < d2(b); });
-    return std::vector<int>(idx.begin(), idx.begin() + L);
-  };
-  auto spread = [&](const Eigen::RowVector3d& x) {
-    const Eigen::VectorXd d2 = (m.V.rowwise() - x).rowwise().squaredNorm();
-    std::vector<int> ball;
-    Eigen::Index v0 = 0;
-    d2.minCoeff(&v0);
-    for (Eigen::Index v = 0; v < m.V.rows(); ++v) {
-      if (d2(v) <= o.label_radius * o.label_radius) ball.push_back(static_cast<int>(v));
-    }
-    if (static_cast<int>(ball.size()) <= L) return ball.empty() ? nearest(x) : ball;
-    // Farthest-point order from the nearest vertex (Euclidean; the ball is small).
-    std::vector<int> out = {static_cast<int>(v0)};
-    Eigen::VectorXd gap(static_cast<Eigen::Index>(ball.size()));
-    for (size_t i = 0; i < ball.size(); ++i)
-      gap(static_cast<Eigen::Index>(i)) = (m.V.row(ball[i]) - m.V.row(v0)).squaredNorm();
-    while (static_cast<int>(out.size()) < L) {
-      Eigen::Index far = 0;
-      gap.maxCoeff(&far);
-      const int v = ball[static_cast<size_t>(far)];
-      out.push_back(v);
-      for (size_t i = 0; i < ball.size(); ++i)
-        gap(static_cast<Eigen::Index>(i)) = std::min(gap(static_cast<Eigen::Index>(i)),
-                                                     (m.V.row(ball[i]) - m.V.row(v)).squaredNorm());
-    }
-    return out;
-  };
-  std::array<std::vector<int>, kNumLandmarks> labels;
-  for (int k = 0; k < kNumLandmarks; ++k)
-    labels[static_cast<size_t>(k)] =
-        o.label_radius > 0 ? spread(previous.row(k)) : nearest(previous.row(k));
+    labels[static_cast<size_t>(k)].assign(idx.begin(), idx.begin() + L);
+  }
   std::array<int, kNumLandmarks> vertex{};
   r.log_potential = infer(labels, vertex);
-  if (o.refine) {
-    for (int k = 0; k < kNumLandmarks; ++k)
-      labels[static_cast<size_t>(k)] = nearest(m.V.row(vertex[static_cast<size_t>(k)]));
-    r.log_potential = infer(labels, vertex);
-  }
   for (int k = 0; k < kNumLandmarks; ++k) {
     const int v = vertex[static_cast<size_t>(k)];
     r.vertex[static_cast<size_t>(k)] = old_index[static_cast<size_t>(v)];

@@ -1,6 +1,6 @@
 #include "fit/model_fixtures.h"
 
-#include <mutex>
+#include <functional>
 #include <string>
 
 #include "bodyshape/model/sscape_model.h"
@@ -40,74 +40,58 @@ void generate_proxy_test_database(const fs::path& out) {
   generate_database(test_factory(), o);
 }
 
+namespace {
+
+// A model read from the cache, or trained (from a database `generate` writes into a temporary
+// folder) and then cached; once per test process.
+template <class M>
+M cached(const std::string& name, M (*read)(const fs::path&),
+         void (*write)(const M&, const fs::path&),
+         const std::function<void(const fs::path&)>& generate,
+         const std::function<M(const Database&, const TrainOptions&)>& train,
+         int canonical_landmarks = 0) {
+  const fs::path file = cache_dir() / name;
+  if (fs::exists(file)) return read(file);
+  const TempDir tmp;
+  generate(tmp / "db");
+  TrainOptions to;
+  to.assets_dir = makehuman_dir();
+  if (canonical_landmarks > 0) to.landmark.canonical_landmarks = canonical_landmarks;
+  M model = train(read_database(tmp / "db"), to);
+  fs::create_directories(file.parent_path());
+  write(model, file);  // atomic: concurrent test processes may race harmlessly
+  return model;
+}
+
+}  // namespace
+
 const SscapeModelFile& proxy_test_sscape_model() {
-  static std::once_flag once;
-  static SscapeModelFile model;
-  std::call_once(once, [] {
-    const fs::path cache = cache_dir();
-    const fs::path file = cache / "proxy_sscape_model.npz";
-    if (fs::exists(file)) {
-      model = read_sscape_model(file);
-      return;
-    }
-    const TempDir tmp;
-    generate_proxy_test_database(tmp / "db");
-    TrainOptions to;
-    to.assets_dir = makehuman_dir();
-    model = train_sscape_model(read_database(tmp / "db"), to).model;
-    fs::create_directories(cache);
-    write_sscape_model(model, file);  // atomic: concurrent test processes may race harmlessly
-  });
+  static const SscapeModelFile model = cached<SscapeModelFile>(
+      "proxy_sscape_model.npz", read_sscape_model, write_sscape_model, generate_proxy_test_database,
+      [](const Database& db, const TrainOptions& to) { return train_sscape_model(db, to).model; });
   return model;
 }
 
 const Model& proxy_test_model() {
-  static std::once_flag once;
-  static Model model;
-  std::call_once(once, [] {
-    const fs::path cache = cache_dir();
-    const fs::path file = cache / "proxy_model.npz";
-    if (fs::exists(file)) {
-      model = read_model(file);
-      return;
-    }
-    const TempDir tmp;
-    generate_proxy_test_database(tmp / "db");
-    TrainOptions to;
-    to.assets_dir = makehuman_dir();
-    to.landmark.canonical_landmarks = 150;
-    model = train_model(read_database(tmp / "db"), to).model;
-    fs::create_directories(cache);
-    write_model(model, file);  // atomic: concurrent test processes may race harmlessly
-  });
+  static const Model model = cached<Model>(
+      "proxy_model.npz", read_model, write_model, generate_proxy_test_database,
+      [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; }, 150);
   return model;
 }
 
 const Model& full_test_model() {
-  static std::once_flag once;
-  static Model model;
-  std::call_once(once, [] {
-    const fs::path cache = cache_dir();
-    const fs::path file = cache / "full_model.npz";
-    if (fs::exists(file)) {
-      model = read_model(file);
-      return;
-    }
-    const TempDir tmp;
-    DatabaseOptions o;
-    o.out = tmp / "db";
-    o.subjects = 8;
-    o.postures = 3;
-    o.seed = 11;
-    o.resolution = "full";
-    generate_database(test_factory(), o);
-    TrainOptions to;
-    to.assets_dir = makehuman_dir();
-    to.landmark.canonical_landmarks = 150;
-    model = train_model(read_database(tmp / "db"), to).model;
-    fs::create_directories(cache);
-    write_model(model, file);  // atomic: concurrent test processes may race harmlessly
-  });
+  static const Model model = cached<Model>(
+      "full_model.npz", read_model, write_model,
+      [](const fs::path& out) {
+        DatabaseOptions o;
+        o.out = out;
+        o.subjects = 8;
+        o.postures = 3;
+        o.seed = 11;
+        o.resolution = "full";
+        generate_database(test_factory(), o);
+      },
+      [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; }, 150);
   return model;
 }
 

@@ -11,16 +11,6 @@ namespace bodyshape {
 
 struct LandmarkPredictionOptions {
   int labels = 200;  ///< label set size per landmark (paper §5.1: 200)
-  /// Where the labels are taken from. 0: the `labels` vertices nearest to the previous landmark
-  /// (paper §5.1). > 0 (metres): `labels` vertices spread by farthest-point sampling over the
-  /// frame's vertices within this distance of the previous landmark. On a dense scan the 200
-  /// nearest vertices cover a disk of about 3 cm, less than a limb moves between frames of a
-  /// fast motion, so the true position is not a candidate; a spread set keeps the paper's
-  /// label count (and inference cost) over a larger reach.
-  double label_radius = 0;
-  /// After the first inference, a second one over the `labels` vertices nearest to each first
-  /// answer (coarse to fine; useful with a spread label set, whose spacing is ~1 cm).
-  bool refine = false;
   /// Sources of the frame's canonical form (DESIGN §4: a few hundred). Its cost is one full
   /// fast march per source, about half of a prediction at 300; fewer sources are proportionally
   /// cheaper. Measured (LandmarkModel.TrueLandmarksRankHighOnHeldOutSubjects, model trained with
