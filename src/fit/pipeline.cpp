@@ -130,12 +130,9 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     f.posture = nn.posture;
     f.posture_summary = "E_lnd: " + (track_by_posture ? std::string("skipped") : lnd.summary()) +
                         "; E_nn: " + nn.summary();
-    if (track_by_posture) {
-      const Vertices posed_t = pose_template(model_.rigged, f.posture);
-      for (int k = 0; k < kNumLandmarks; ++k)
-        f.landmarks.row(k) = scan.V.row(tree.nearest(
-            posed_t.row(model_.rigged.landmark_vertex[static_cast<size_t>(k)]).transpose()));
-    }
+    if (track_by_posture)
+      f.landmarks = landmarks_on_scan(pose_template(model_.rigged, f.posture),
+                                      model_.rigged.landmark_vertex, tree);
     if (lnd.status == SolverStatus::kFailed || nn.status == SolverStatus::kFailed ||
         !finite(f.posture)) {
       f.failure = "posture fitting failed (" + f.posture_summary + ")";
@@ -158,9 +155,7 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
       f.fitted = posed;
       f.shape_summary = "skipped";
     }
-    for (int k = 0; k < kNumLandmarks; ++k)
-      f.fitted_landmarks.row(k) = scan.V.row(tree.nearest(
-          f.fitted.row(model_.rigged.landmark_vertex[static_cast<size_t>(k)]).transpose()));
+    f.fitted_landmarks = landmarks_on_scan(f.fitted, model_.rigged.landmark_vertex, tree);
     distance_to_scan(f.fitted, tree, f.mean_distance, f.p95_distance);
     f.ok = true;
   } catch (const InvalidInput&) {

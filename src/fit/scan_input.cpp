@@ -104,4 +104,12 @@ LandmarkPositions snap_landmarks(const LandmarkPositions& given, const ScanIndex
   return out;
 }
 
+LandmarkPositions landmarks_on_scan(const Vertices& V, const std::array<int, kNumLandmarks>& vertex,
+                                    const ScanIndex& scan) {
+  LandmarkPositions out;
+  for (int k = 0; k < kNumLandmarks; ++k)
+    out.row(k) = scan.V().row(scan.nearest(V.row(vertex[size_t(k)]).transpose()));
+  return out;
+}
+
 }  // namespace bodyshape

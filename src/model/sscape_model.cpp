@@ -328,9 +328,8 @@ FitRun fit_sscape_scans(const SscapeModelFile& model, const std::vector<Mesh>& s
       continue;
     }
     distance_to_scan(f.body, trees[size_t(i)], f.mean_distance, f.p95_distance);
-    for (int k = 0; k < kNumLandmarks; ++k)
-      f.fitted_landmarks.row(k) = scans[size_t(i)].V.row(trees[size_t(i)].nearest(
-          f.body.row(model.sscape.rigged.landmark_vertex[size_t(k)]).transpose()));
+    f.fitted_landmarks =
+        landmarks_on_scan(f.body, model.sscape.rigged.landmark_vertex, trees[size_t(i)]);
     run.shape.frames.push_back(i);
   }
   ShapeEstimate& est = run.shape;

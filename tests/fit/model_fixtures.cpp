@@ -30,14 +30,23 @@ fs::path cache_dir() {
 
 }  // namespace
 
-void generate_proxy_test_database(const fs::path& out) {
+namespace {
+
+// The test databases: 8 subjects × 3 postures, seed 11, in the given topology.
+void generate_test_database(const fs::path& out, const std::string& resolution) {
   DatabaseOptions o;
   o.out = out;
   o.subjects = 8;
   o.postures = 3;
   o.seed = 11;
-  o.resolution = "proxy:female1605";
+  o.resolution = resolution;
   generate_database(test_factory(), o);
+}
+
+}  // namespace
+
+void generate_proxy_test_database(const fs::path& out) {
+  generate_test_database(out, "proxy:female1605");
 }
 
 namespace {
@@ -82,15 +91,7 @@ const Model& proxy_test_model() {
 const Model& full_test_model() {
   static const Model model = cached<Model>(
       "full_model.npz", read_model, write_model,
-      [](const fs::path& out) {
-        DatabaseOptions o;
-        o.out = out;
-        o.subjects = 8;
-        o.postures = 3;
-        o.seed = 11;
-        o.resolution = "full";
-        generate_database(test_factory(), o);
-      },
+      [](const fs::path& out) { generate_test_database(out, "full"); },
       [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; }, 150);
   return model;
 }

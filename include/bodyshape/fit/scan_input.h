@@ -4,6 +4,7 @@
 // from it are an error naming the landmark and the file).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -55,5 +56,10 @@ struct LandmarkSnapOptions {
 LandmarkPositions snap_landmarks(const LandmarkPositions& given, const ScanIndex& scan,
                                  const std::string& source, const LandmarkSnapOptions& o = {},
                                  double* max_snap = nullptr);
+
+/// The landmark vertices (`vertex`, template topology) of the body V, each moved to its nearest
+/// scan vertex, without a distance limit: the landmarks a fitted or tracked body gives a frame.
+LandmarkPositions landmarks_on_scan(const Vertices& V, const std::array<int, kNumLandmarks>& vertex,
+                                    const ScanIndex& scan);
 
 }  // namespace bodyshape
