@@ -49,7 +49,8 @@ std::vector<double> parse_weights(const std::string& text) {
 const CommandRegistrar kFit(300, [](CLI::App& app) {
   struct Args {
     std::string model, landmarks, out, mode = "sequence", weights, tracking = "markov",
-                                       method = "ours", track_from = "fit";
+                                       method = "ours", track_from = "fit",
+                                       scale_from = "unposed", standard_from = "frames";
     std::vector<std::string> frames;
     bool resume = false, no_shape = false, no_extrapolation = false;
     double snap = 0.05;
@@ -95,6 +96,18 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
   cmd->add_flag("--no-extrapolation", a->no_extrapolation,
                 "Centre frame i's label sets on frame i-1's landmarks (the paper) instead of a "
                 "constant-velocity extrapolation of frames i-2, i-1");
+  cmd->add_option("--scale-from", a->scale_from,
+                  "Scale s of the estimated body (step 4): unposed = the fitted frames un-skinned "
+                  "to the standard posture; posed = the frames as fitted; shape-space = "
+                  "reconstructed from the shape-space point (the paper)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"unposed", "posed", "shape-space"}));
+  cmd->add_option("--standard-body-from", a->standard_from,
+                  "Start of the standard-posture body (step 4): frames = the restricted frame "
+                  "bodies un-skinned to the standard posture; template = the model's template "
+                  "(deformed to the shape estimate to convergence)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"frames", "template"}));
   cmd->add_flag("--resume", a->resume,
                 "Continue an interrupted run in --out from its last finished frame");
   cmd->add_flag("--no-shape", a->no_shape,
@@ -122,6 +135,9 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.tracking = parse_landmark_tracking(a->tracking);
     fo.track_from_fit = a->track_from == "fit";
     fo.extrapolate_motion = !a->no_extrapolation;
+    fo.scale_source = parse_scale_source(a->scale_from);
+    fo.standard_body_start = a->standard_from == "template" ? StandardBodyStart::kTemplate
+                                                            : StandardBodyStart::kUnposedFrames;
     if (!a->weights.empty()) fo.restriction.confidence = parse_weights(a->weights);
     const int n = static_cast<int>(a->frames.size());
     if (!fo.restriction.confidence.empty() && int(fo.restriction.confidence.size()) != n)

@@ -11,6 +11,7 @@
 #include "bodyshape/geodesic/fast_marching.h"
 #include "bodyshape/geodesic/sampling.h"
 #include "bodyshape/skeleton/rigged_template.h"
+#include "bodyshape/skeleton/skinning.h"
 
 namespace bodyshape {
 
@@ -41,6 +42,20 @@ LandmarkTracking parse_landmark_tracking(const std::string& name) {
 
 const char* to_string(LandmarkTracking t) {
   return t == LandmarkTracking::kMarkovNetwork ? "markov" : "posture";
+}
+
+ScaleSource parse_scale_source(const std::string& name) {
+  if (name == "shape-space") return ScaleSource::kShapeSpace;
+  if (name == "posed") return ScaleSource::kPosedFrames;
+  if (name == "unposed") return ScaleSource::kUnposedFrames;
+  throw InvalidInput("unknown scale source '" + name +
+                     "' (expected shape-space, posed or unposed)");
+}
+
+const char* to_string(ScaleSource s) {
+  return s == ScaleSource::kShapeSpace ? "shape-space"
+         : s == ScaleSource::kPosedFrames ? "posed"
+                                          : "unposed";
 }
 
 const char* to_string(FitMode m) {
@@ -197,23 +212,41 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   est.mean = r.mean;
   est.bounded = r.bounded;
   est.scale_of_z = est.scale = r.scale;
-  if (options_.scale_from_frames) {
+  // Target s of every frame's body (index k of `fitted`); r.frames[k] has s = r.scale.
+  std::vector<double> frame_target(fitted.size(), r.scale);
+  if (options_.scale_source != ScaleSource::kShapeSpace) {
+    std::vector<double> unposed(fitted.size(), 0);
+    if (options_.scale_source == ScaleSource::kUnposedFrames) {
+      for (size_t k = 0; k < fitted.size(); ++k) {
+        const Posture& p = frames[static_cast<size_t>(est.frames[k])].posture;
+        const Vertices u = unskin_vertices(fitted[k], model_.rigged.weights,
+                                           bone_transforms(model_.rigged.skeleton, p));
+        unposed[k] = scale_of(u) * p.scale;  // un-skinning removes the root scale too
+      }
+    }
+    const std::vector<double>& s = options_.scale_source == ScaleSource::kUnposedFrames
+                                       ? unposed
+                                       : r.frame_scales;
     double sum = 0, wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
       const double w = confidence.empty() ? 1.0 : confidence[k];
-      sum += w * r.frame_scales[k];
+      sum += w * s[k];
       wsum += w;
     }
     if (wsum > 0) est.scale = sum / wsum;
+    for (size_t k = 0; k < fitted.size(); ++k)
+      frame_target[k] = options_.scale_source == ScaleSource::kUnposedFrames
+                            ? est.scale * r.frame_scales[k] / unposed[k]
+                            : est.scale;
   }
 
   const double per_frame = since(t0) / static_cast<double>(fitted.size());
   for (size_t k = 0; k < est.frames.size(); ++k) {
     FrameFit& f = frames[static_cast<size_t>(est.frames[k])];
     f.body = r.frames[k].V;
-    if (est.scale != r.scale) {
+    if (frame_target[k] != r.scale) {
       const Eigen::RowVector3d c = f.body.colwise().mean();
-      f.body = ((f.body.rowwise() - c) * (est.scale / r.scale)).rowwise() + c;
+      f.body = ((f.body.rowwise() - c) * (frame_target[k] / r.scale)).rowwise() + c;
     }
     f.restriction_summary = r.frames[k].message;
     f.seconds.restriction = per_frame;
@@ -221,17 +254,32 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     distance_to_scan(f.body, tree, f.mean_distance, f.p95_distance);
   }
 
-  // The body in the standard posture: the template (the mean standard-posture body) deformed
-  // to the same point z by E_human — the posture of the start is kept, the shape becomes z's
-  // (§5.4) — run to convergence (it starts farther from z than the frames do).
+  // The body in the standard posture: a start deformed to the same point z by E_human (the
+  // posture of the start is kept, the shape becomes z's; §5.4), scaled to s.
   Vertices omega;
   double s_z = 0;
   model_.shape_space.reconstruct(est.z, omega, s_z);
   ReconstructionOptions rec = ro.reconstruction;
-  rec.max_iterations = 2000;  // measured: 300 iterations leave the height 4 mm short of 2000's
   rec.target_scale = est.scale;
   rec.average_geodesic_distance = scale;
-  est.body_standard = reconstruct_from_coordinates(model_.rigged.V, topo_, omega, rec).V;
+  Vertices start = model_.rigged.V;
+  rec.max_iterations = options_.standard_body_iterations;
+  if (options_.standard_body_start == StandardBodyStart::kUnposedFrames) {
+    start.setZero();
+    double wsum = 0;
+    for (size_t k = 0; k < est.frames.size(); ++k) {
+      const FrameFit& f = frames[static_cast<size_t>(est.frames[k])];
+      const double w = confidence.empty() ? 1.0 : confidence[k];
+      // Un-skinning also removes the root transform: the frames land on the template's place.
+      start += w * unskin_vertices(f.body, model_.rigged.weights,
+                                   bone_transforms(model_.rigged.skeleton, f.posture));
+      wsum += w;
+    }
+    if (wsum > 0) start /= wsum;
+    else start = model_.rigged.V;
+    rec.max_iterations = options_.restriction_iterations;
+  }
+  est.body_standard = reconstruct_from_coordinates(start, topo_, omega, rec).V;
   est.skeleton = model_.joint_regressor.apply(est.body_standard);
   est.measurements = measure_standard_posture(est.body_standard, model_.measurement);
   est.seconds = since(t0);

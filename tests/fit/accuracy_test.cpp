@@ -19,7 +19,6 @@
 #include "bodyshape/fit/pipeline.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/skeleton/rigged_template.h"
-#include "bodyshape/skeleton/skinning.h"
 #include "bodyshape/synth/population.h"
 #include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
@@ -177,11 +176,10 @@ const DressedFits& dressed_fits() {
               << "[ measured ] scale s: true body " << fitter.scale_of(truth0.V)
               << " m; joint estimate " << run.shape.scale << " (s(z) " << run.shape.scale_of_z
               << ")\n";
-    // Why the height errs (docs/RESULTS.md): s of each fitted frame T_i as the pipeline takes it
-    // (posed), s of the true posed body, and s of T_i un-skinned to the standard posture by its
-    // fitted posture; the height the joint estimate would have with the mean un-skinned s (the
-    // final scaling is linear; z is left as it is).
-    double unskinned_sum = 0;
+    // What the scale s of the estimate rests on (docs/RESULTS.md): s of each fitted frame T_i
+    // as fitted (posed), s of the true posed body, and s of T_i un-skinned to the standard
+    // posture by its fitted posture (ScaleSource::kUnposedFrames, the default: their mean is
+    // the estimate's s).
     for (size_t i = 0; i < scans.size(); ++i) {
       std::vector<FrameFit> one{run.frames[i]};
       const ShapeEstimate e = fitter.restrict(one, {scans[i]});
@@ -196,28 +194,19 @@ const DressedFits& dressed_fits() {
       d.joint4.push_back(fitter.restrict(four, four_scans).measurements);
       const FrameFit& f = run.frames[i];
       const Mesh t = read_mesh(set.truth_bodies[i]);
-      const Vertices unskinned = unskin_vertices(f.fitted, model.rigged.weights,
-                                                 bone_transforms(model.rigged.skeleton, f.posture));
-      const double su = fitter.scale_of(unskinned) * f.posture.scale;
-      unskinned_sum += su;
       std::cout << "[ measured ] scan " << i << ": vertex error to the truth: posture only "
                 << vertex_error(pose_template(model.rigged, f.posture), t.V) * 1000 << " mm, T_i "
                 << vertex_error(f.fitted, t.V) * 1000 << " mm, body (alone) "
-                << vertex_error(one[0].body, t.V) * 1000 << " mm; s of T_i " << e.scale
-                << ", of the true posed body " << fitter.scale_of(t.V) << ", of T_i un-skinned "
-                << su << " m; seconds: posture " << f.seconds.posture << ", shape "
-                << f.seconds.shape << "\n";
+                << vertex_error(one[0].body, t.V) * 1000 << " mm; s of T_i "
+                << fitter.scale_of(f.fitted) << ", of the true posed body " << fitter.scale_of(t.V)
+                << ", of T_i un-skinned " << e.scale << " m; seconds: posture "
+                << f.seconds.posture << ", shape " << f.seconds.shape << "\n";
     }
-    std::cout << "[ measured ] joint height with the mean un-skinned s: error "
-              << (run.shape.measurements.height * unskinned_sum / 5 / run.shape.scale -
-                  d.truth.height) *
-                     1000
-              << " mm\n";
     FitOptions fz = fo;
-    fz.scale_from_frames = false;
+    fz.scale_source = ScaleSource::kShapeSpace;
     std::vector<FrameFit> all = run.frames;
     const Measurements mz = Fitter(model, fz).restrict(all, scans).measurements;
-    std::cout << "[ measured ] joint with s(z) (scale_from_frames = false): errors height "
+    std::cout << "[ measured ] joint with s(z) (ScaleSource::kShapeSpace): errors height "
               << (mz.height - d.truth.height) * 1000 << ", chest "
               << (mz.chest - d.truth.chest) * 1000 << ", waist "
               << (mz.waist - d.truth.waist) * 1000 << " mm\n";
@@ -254,14 +243,13 @@ TEST(FitAccuracy, DressedFivePosturesJointFitSpreadsLessThanSingleScans) {
   }
 }
 
-// The "height within 2 cm of the truth". Fails with the default options (measured
-// 2026-12-13: −64 mm; docs/RESULTS.md, "Fitting accuracy checks (session 3)"): the scale s of
-// the estimate is the mean of the fitted frames' s, and s (average geodesic distance) is not
-// posture invariant — the true posed bodies' s is 1–4.5 % below the standard posture's. Disabled
-// until the restriction takes s in the standard posture; run with
-//   build/bodyshape_tests --gtest_also_run_disabled_tests \
-//     --gtest_filter='FitAccuracy.DISABLED_Dressed*'
-TEST(FitAccuracy, DISABLED_DressedFivePosturesJointlyHeightWithinTwoCentimetres) {
+// The "height within 2 cm of the truth". With s from the posed frames
+// (ScaleSource::kPosedFrames) it failed at −64 mm: s (average geodesic distance) is not posture
+// invariant, the true posed bodies' s is 1–4.5 % below the standard posture's. With s of the
+// frames un-skinned to the standard posture, measured −16.7 mm; with the standard-posture body
+// started from the un-skinned frame bodies too (the defaults), −4.2 mm (docs/RESULTS.md,
+// session 4).
+TEST(FitAccuracy, DressedFivePosturesJointlyHeightWithinTwoCentimetres) {
   const DressedFits& d = dressed_fits();
   EXPECT_NEAR(d.joint.height, d.truth.height, 0.02);
 }

@@ -81,10 +81,30 @@ TEST(Pipeline, BareBodyInTheStandardPostureWithTrueLandmarks) {
       measure_standard_posture(run.frames[0].fitted, proxy_test_model().measurement);
   std::cout << "[ measured ] frame 0 body height " << mf.height << ", T_0 height " << mt.height
             << "\n";
+  for (const StandardBodyStart start : {StandardBodyStart::kTemplate,
+                                        StandardBodyStart::kUnposedFrames})
+    for (const ScaleSource src :
+         {ScaleSource::kShapeSpace, ScaleSource::kPosedFrames, ScaleSource::kUnposedFrames}) {
+      FitOptions os = o;
+      os.scale_source = src;
+      os.standard_body_start = start;
+      std::vector<FrameFit> frames = run.frames;
+      const ShapeEstimate e = Fitter(proxy_test_model(), os).restrict(frames, scans);
+      std::cout << "[ measured ] standard body from "
+                << (start == StandardBodyStart::kTemplate ? "template" : "frames")
+                << ", --scale-from " << to_string(src) << ": s " << e.scale << " m, height "
+                << e.measurements.height << " m, chest " << e.measurements.chest << ", waist "
+                << e.measurements.waist << "\n";
+    }
   // The 8-subject test model keeps 3 shape components: the restriction to its space, not the
-  // fit, limits the estimate (the restricted frame body is within 1 cm in height; measured
-  // 2026-12-12: estimate 1.614 m for a true 1.645 m).
-  EXPECT_NEAR(run.shape.measurements.height, m.height, 0.045);
+  // fit, limits the estimate (the restricted frame body is within 1 cm in height). Measured
+  // 2026-12-13 (session 4): frame body 1.637 m, standard-posture body 1.601 m for a true
+  // 1.645 m. The standard-posture body starts from the frame body un-skinned by its fitted
+  // posture, whose root tilt (6°) and bone rotations compensate the template's other skeleton;
+  // un-skinning them costs 2 cm of height here (from the template instead: 1.589 m; the
+  // session-3 E_nn stopping rule gave 1.614 m). The dressed 5-posture check gains from the
+  // same start (tests/fit/accuracy_test.cpp: height −17 → −4 mm).
+  EXPECT_NEAR(run.shape.measurements.height, m.height, 0.05);
   EXPECT_NEAR(mf.height, m.height, 0.015);
 }
 

@@ -44,6 +44,39 @@ enum class LandmarkTracking {
 LandmarkTracking parse_landmark_tracking(const std::string& name);
 const char* to_string(LandmarkTracking t);
 
+/// Where the scale s (the average geodesic distance, paper §4.2) of the estimated body comes
+/// from in step 4.
+enum class ScaleSource {
+  /// The paper (§5.4): s reconstructed from z. But s weighs like one Laplace coordinate in the
+  /// PCA (ShapeSpaceOptions::scale_weight), so a space of few components reconstructs it poorly
+  /// (measured: a held-out subject's height 4.9 cm short, tests/fit/pipeline_test.cpp; the
+  /// dressed 5-posture check +20 mm height, +59 mm waist).
+  kShapeSpace,
+  /// The (confidence-weighted) mean of the fitted frames' own s_i, measured in their postures
+  /// (sessions 2–3). s is not posture invariant: on true posed bodies it is 1–4.5 % below the
+  /// standard posture's, so the standard-posture body came out short (dressed check: −64 mm).
+  kPosedFrames,
+  /// The mean s of the fitted frames un-skinned to the standard posture by their fitted
+  /// postures (the standard-posture body's s); each frame's body gets that s times the frame's
+  /// own posture factor s_i(posed) / s_i(un-skinned).
+  kUnposedFrames,
+};
+ScaleSource parse_scale_source(const std::string& name);
+const char* to_string(ScaleSource s);
+
+/// The start of the E_human minimisation that gives the body in the standard posture (step 4).
+/// DESIGN §5 leaves it open (the paper measures on the posed results).
+enum class StandardBodyStart {
+  /// The template (the mean standard-posture body), deformed to ω(z) to convergence. Far from
+  /// z, it ends where the few-component ω(z) puts it, which can differ from the frames' bodies
+  /// (measured: a held-out bare subject 5.6 cm short while its frame body is 0.8 cm short).
+  kTemplate,
+  /// The (confidence-weighted) mean of the restricted frame bodies un-skinned to the standard
+  /// posture by their fitted postures, deformed to ω(z) like the frames: the standard-posture
+  /// body is then the frames' body.
+  kUnposedFrames,
+};
+
 struct FitOptions {
   FitMode mode = FitMode::kSequence;
   LandmarkTracking tracking = LandmarkTracking::kMarkovNetwork;
@@ -76,12 +109,14 @@ struct FitOptions {
   /// a frame far from the shape lets the posture drift (the rotation null space of eq. 8 is
   /// only held by the start), so the paper's quasi-Newton is stopped early (measured).
   int restriction_iterations = 300;
-  /// Where the restricted bodies' scale s comes from. The paper (§5.4) reconstructs s from z;
-  /// but s weighs like one Laplace coordinate in the PCA (ShapeSpaceOptions::scale_weight), so a
-  /// space of few components reconstructs it poorly from z (measured: the height of a held-out
-  /// subject 4.9 cm short with s(z), see tests/fit/pipeline_test.cpp). `scale_from_frames` takes
-  /// the (confidence-weighted) mean of the fitted frames' own scales instead.
-  bool scale_from_frames = true;
+  /// Where E_human starts the standard-posture body (ShapeEstimate::body_standard) from.
+  StandardBodyStart standard_body_start = StandardBodyStart::kUnposedFrames;
+  /// E_human iterations of the standard-posture body from StandardBodyStart::kTemplate, which
+  /// starts farther from z than the frames do (measured: 300 iterations leave the height 4 mm
+  /// short of 2000's); from kUnposedFrames restriction_iterations are used, like the frames.
+  int standard_body_iterations = 2000;
+  /// Where the restricted bodies' scale s comes from (see ScaleSource).
+  ScaleSource scale_source = ScaleSource::kUnposedFrames;
   /// Average geodesic distance (the scale s, paper §4.2) of a mesh: sources of the estimate.
   int scale_sources = 64;
 };
@@ -117,7 +152,7 @@ struct ShapeEstimate {
   Eigen::VectorXd z;          ///< point of the shape space after the bound
   Eigen::VectorXd mean;       ///< (weighted) mean of the projections before the bound
   bool bounded = false;       ///< whether the bound moved the mean
-  double scale = 0;           ///< s of the result, metres (see FitOptions::scale_from_frames)
+  double scale = 0;           ///< s of body_standard, metres (FitOptions::scale_source)
   double scale_of_z = 0;      ///< s reconstructed from z (the paper's), metres
   Vertices body_standard;     ///< the estimated body in the standard posture
   Skeleton skeleton;          ///< its joints (the model's joint regressor)

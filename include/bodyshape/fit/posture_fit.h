@@ -20,12 +20,17 @@ struct PostureFitOptions {
   int max_iterations = 100;          ///< per least-squares solve
   double function_tolerance = 1e-9;  ///< relative decrease of the energy that counts as converged
   /// E_nn: nearest neighbours are re-found this many times at most (ICP outer iterations).
-  int icp_iterations = 20;
+  /// The paper leaves the stopping rule open. 60 / 1e-5 / 1e-6 m replace session 2's
+  /// 20 / 1e-3 / 1e-4 m: on posed scans the mean distance keeps falling slowly long after it
+  /// changes by less than 0.1 % per step (the template rotates a limb into place over many
+  /// steps), and the looser rule left the posed template 16–27 mm from the truth where the
+  /// longer one reaches 9–17 mm (docs/RESULTS.md, "Session 4").
+  int icp_iterations = 60;
   /// E_nn: stop when the mean template-to-scan distance changes by less than this fraction.
-  double icp_tolerance = 1e-3;
+  double icp_tolerance = 1e-5;
   /// E_nn: ... or by less than this many metres (an exact fit drives the mean to 0, where a
   /// relative test never triggers).
-  double icp_absolute_tolerance = 1e-4;
+  double icp_absolute_tolerance = 1e-6;
   /// E_nn: pairs whose normals differ by more than this angle (radians) are dropped (DESIGN §6:
   /// 90°).
   double max_normal_angle = 1.5707963267948966;
