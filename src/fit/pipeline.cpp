@@ -206,6 +206,10 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   RestrictionOptions ro = options_.restriction;
   ro.confidence = confidence;
   ro.reconstruction.max_iterations = options_.restriction_iterations;
+  if (options_.restriction_anchor_weight > 0) {
+    ro.reconstruction.anchor = &model_.joint_regressor.weights;
+    ro.reconstruction.anchor_weight = options_.restriction_anchor_weight;
+  }
   const auto scale = [this](const Vertices& V, const Faces&) { return scale_of(V); };
   const RestrictionResult r = restrict_to_shape_space(model_.shape_space, topo_, fitted, scale, ro);
   est.z = r.z;

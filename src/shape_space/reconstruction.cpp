@@ -138,10 +138,21 @@ struct NormalisedObjective {
   Eigen::VectorXd best_x;
   int evaluations = 0;
 
+  // Optional anchor λ‖A x − a‖² on the same normalised coordinates (ReconstructionOptions).
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>* anchor = nullptr;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> anchor_target;
+  double anchor_lambda = 0;
+
   double operator()(const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
     ++evaluations;
     V = Eigen::Map<const Vertices>(x.data(), n, 3);
-    const double e = energy(V, &G) * inv_e0;
+    double raw = energy(V, &G);
+    if (anchor) {
+      const Eigen::Matrix<double, Eigen::Dynamic, 3> r = (*anchor) * V - anchor_target;
+      raw += anchor_lambda * r.squaredNorm();
+      G += 2 * anchor_lambda * (anchor->transpose() * r);
+    }
+    const double e = raw * inv_e0;
     grad = Eigen::Map<const Eigen::VectorXd>(G.data(), 3 * n) * inv_e0;
     if (e < best) {
       best = e;
@@ -236,10 +247,11 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   check_inputs(start, topo, omega, "reconstruct_from_coordinates");
   if (opt.max_iterations < 0 || opt.history < 1 || opt.gradient_tolerance < 0 ||
       opt.energy_tolerance < 0 || opt.max_fixed_frame_iterations < 0 ||
-      opt.fixed_frame_tolerance < 0 || !(opt.proximal_weight > 0))
+      opt.fixed_frame_tolerance < 0 || !(opt.proximal_weight > 0) ||
+      !(opt.anchor_weight >= 0) || (opt.anchor && opt.anchor->cols() != start.rows()))
     throw InvalidInput(
         "reconstruct_from_coordinates: options out of range (iterations >= 0, history >= 1, "
-        "tolerances >= 0, proximal_weight > 0)");
+        "tolerances >= 0, proximal_weight > 0, anchor_weight >= 0, anchor columns = vertices)");
   if (opt.target_scale > 0 && !opt.average_geodesic_distance)
     throw InvalidInput(
         "reconstruct_from_coordinates: target_scale is set but average_geodesic_distance is not");
@@ -269,6 +281,11 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     obj.inv_e0 = (ell * ell) / res.initial_energy;
     const Vertices S0 = (start.rowwise() - centroid) / ell;
     obj.energy(S0, &obj.G);
+    if (opt.anchor && opt.anchor_weight > 0) {
+      obj.anchor = opt.anchor;
+      obj.anchor_target = (*opt.anchor) * S0;
+      obj.anchor_lambda = opt.anchor_weight;
+    }
     const double g_start = obj.G.norm() * obj.inv_e0;
     const Vertices X0 = (res.V.rowwise() - centroid) / ell;
     Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(X0.data(), 3 * n);
@@ -320,8 +337,10 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
       }
     }
     res.evaluations = obj.evaluations;
-    const Vertices Vb = Eigen::Map<const Vertices>(obj.best_x.data(), n, 3);
-    res.V = (Vb * ell).rowwise() + centroid;
+    if (obj.best_x.size() == 3 * n) {  // empty when no iteration was allowed: V stays
+      const Vertices Vb = Eigen::Map<const Vertices>(obj.best_x.data(), n, 3);
+      res.V = (Vb * ell).rowwise() + centroid;
+    }
   }
   // Translation null space: put the centroid back exactly where the start mesh had it.
   res.V.rowwise() += centroid - res.V.colwise().mean();

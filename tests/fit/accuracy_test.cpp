@@ -79,14 +79,10 @@ void check_bare_one_frame(const Model& model) {
 }
 
 // The check, at full resolution (the hm08 body, 13380 vertices; the 8-subject model of
-// full_test_model()). Disabled by default: on the shared 2-core machine the fit alone took
-// 171 s wall with OMP_NUM_THREADS=1 and 748 s with the default 2 OpenMP threads (most of it the
-// 2000-iteration E_human reconstruction of the standard-posture body in Fitter::restrict),
-// plus about a minute to train the model once per build. Run with
-//   OMP_NUM_THREADS=1 build/bodyshape_tests --gtest_also_run_disabled_tests \
-//     --gtest_filter='FitAccuracy.DISABLED_*'
-// (docs/RESULTS.md, "Fitting accuracy checks (session 3)").
-TEST(FitAccuracy, DISABLED_BareBodyOneFrameFullResolutionWithinOneCentimetre) {
+// full_test_model()). Measured 2026-12-13 (session 4): 6.39 mm, 40 s for the whole test with
+// the model trained (shape fit 18.7 s); it was disabled while the standard-posture body took
+// 2000 E_human iterations from the template (minutes here).
+TEST(FitAccuracy, BareBodyOneFrameFullResolutionWithinOneCentimetre) {
   const Model& model = testing::full_test_model();
   ASSERT_EQ(model.num_vertices(), 13380);
   check_bare_one_frame(model);

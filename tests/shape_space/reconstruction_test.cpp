@@ -193,6 +193,14 @@ TEST(Reconstruction, StatusAndBadInput) {
   EXPECT_EQ(r.iterations, 3);
   EXPECT_LT(r.final_energy, r.initial_energy);
   EXPECT_STREQ(to_string(r.status), "max iterations");
+  // No iteration allowed: the start comes back unchanged (this crashed before session 4).
+  ReconstructionOptions none;
+  none.max_iterations = 0;
+  const Vertices bent = testing::bend(V, 0.5, 0.2);
+  const ReconstructionResult r0 = reconstruct_from_coordinates(bent, topo, omega, none);
+  EXPECT_EQ(r0.iterations, 0);
+  EXPECT_EQ(r0.status, ReconstructionStatus::MaxIterations);
+  EXPECT_LT((r0.V - bent).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_THROW(reconstruct_from_coordinates(V.topRows(10), topo, omega), InvalidInput);
   EXPECT_THROW(reconstruct_from_coordinates(V, topo, omega.topRows(10)), InvalidInput);
   ReconstructionOptions no_callback;

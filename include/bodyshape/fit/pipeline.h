@@ -109,6 +109,15 @@ struct FitOptions {
   /// a frame far from the shape lets the posture drift (the rotation null space of eq. 8 is
   /// only held by the start), so the paper's quasi-Newton is stopped early (measured).
   int restriction_iterations = 300;
+  /// Weight λ of the skeleton anchor in the restriction's E_human minimisations
+  /// (ReconstructionOptions::anchor_weight, m² per m², with the model's joint regressor as A):
+  /// every restricted body keeps its 18 joints where the posture and shape fits put them while
+  /// its surface takes z's shape. E_human (local Laplace coordinates in local frames) is nearly
+  /// blind to articulation, and from a T_i far from ω(z) the paper's quasi-Newton run (0 = no
+  /// anchor) rotates limbs off the scan (measured on E1 meshes: 42.5 → 12.3 mm; docs/RESULTS.md,
+  /// session 4). Anchoring the skinning-weighted centroids of the bone regions instead was
+  /// measured weaker (13.9 mm at best).
+  double restriction_anchor_weight = 1.0;
   /// Where E_human starts the standard-posture body (ShapeEstimate::body_standard) from.
   StandardBodyStart standard_body_start = StandardBodyStart::kUnposedFrames;
   /// E_human iterations of the standard-posture body from StandardBodyStart::kTemplate, which

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <functional>
 #include <string>
 #include <vector>
@@ -78,6 +79,14 @@ struct ReconstructionOptions {
   /// Proximal weight μ (relative to the mean diagonal of LᵀL) that fixes the translation null
   /// space of the fixed-frame system; small enough not to bias the solution.
   double proximal_weight = 1e-9;
+
+  /// Posture anchor (not in the paper): L-BFGS minimises E_human(V) + λ Σ_k ‖(A V)_k − (A V₀)_k‖²
+  /// with V₀ the start, A the rows of `anchor` (not owned; null = the paper's E_human alone)
+  /// and λ = anchor_weight. Both terms are in m² and, for rows that average over regions of
+  /// the surface, roughly independent of the resolution (E_human sums #V squared residuals of
+  /// size ∝ edge length). The fixed-frame iterations ignore it.
+  const Eigen::SparseMatrix<double, Eigen::RowMajor>* anchor = nullptr;
+  double anchor_weight = 0;
 
   /// Target scale s (metres, the average geodesic distance of the shape space point); ≤ 0 skips
   /// the final scaling. With s > 0, `average_geodesic_distance` must be set: after minimisation
