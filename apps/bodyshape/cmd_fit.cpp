@@ -53,7 +53,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                                        scale_from = "unposed", standard_from = "frames";
     std::vector<std::string> frames;
     bool resume = false, no_shape = false, no_extrapolation = false;
-    double snap = 0.05;
+    double snap = 0.05, anchor = FitOptions{}.restriction_anchor_weight;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
@@ -108,6 +108,12 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "(deformed to the shape estimate to convergence)")
       ->capture_default_str()
       ->check(CLI::IsMember({"frames", "template"}));
+  cmd->add_option("--restriction-anchor", a->anchor,
+                  "Weight of the skeleton anchor in the restriction's E_human (step 4): the "
+                  "joints of each fitted frame are held while its shape is restricted; 0 = the "
+                  "paper's E_human alone")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--resume", a->resume,
                 "Continue an interrupted run in --out from its last finished frame");
   cmd->add_flag("--no-shape", a->no_shape,
@@ -136,6 +142,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.track_from_fit = a->track_from == "fit";
     fo.extrapolate_motion = !a->no_extrapolation;
     fo.scale_source = parse_scale_source(a->scale_from);
+    fo.restriction_anchor_weight = a->anchor;
     fo.standard_body_start = a->standard_from == "template" ? StandardBodyStart::kTemplate
                                                             : StandardBodyStart::kUnposedFrames;
     if (!a->weights.empty()) fo.restriction.confidence = parse_weights(a->weights);

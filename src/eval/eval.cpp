@@ -342,6 +342,7 @@ class Context {
             {"shape_max_solver_iterations", fit_ours.shape.max_solver_iterations},
             {"restriction_iterations", fit_ours.restriction_iterations},
             {"scale_source", to_string(fit_ours.scale_source)},
+            {"restriction_anchor_weight", fit_ours.restriction_anchor_weight},
             {"standard_body_start",
              fit_ours.standard_body_start == StandardBodyStart::kTemplate ? "template" : "frames"},
             {"fit_shape", fit_ours.fit_shape}}},

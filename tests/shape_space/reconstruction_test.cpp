@@ -154,6 +154,66 @@ TEST(Reconstruction, KeepsThePlacementOfTheStart) {
   }
 }
 
+// The posture anchor (ReconstructionOptions::anchor): from a bent start toward coordinates
+// that do not fix the bend (the mean over several bends of the same limb), the anchored
+// points — here the centroids of the two ends of the limb (z below −0.3 and above 0.3 in the
+// template) — move less than with the paper's E_human alone (measured there: 30 mm, 300
+// iterations). A zero weight is exactly the unanchored run.
+TEST(Reconstruction, AnchorHoldsTheAnchoredPointsOfTheStart) {
+  const Mesh templ = testing::limb_template(16, 24);
+  const LaplaceTopology topo(templ.F, templ.V.rows());
+  const Vertices A = testing::limb_shape(templ.V, 0.07, 0.06, 0.6, 0.15);
+  Vertices omega = Vertices::Zero(A.rows(), 3);
+  const std::vector<double> angles{-0.6, -0.3, 0.0, 0.3, 0.6};
+  for (double a : angles) omega += laplace_coordinates(testing::bend(A, a, 0.2), topo);
+  omega /= static_cast<double>(angles.size());
+  const Vertices start = testing::bend(A, 0.6, 0.2);
+
+  std::vector<Eigen::Triplet<double>> t;
+  int low = 0, high = 0;
+  for (Eigen::Index i = 0; i < templ.V.rows(); ++i) {
+    if (templ.V(i, 2) < -0.3) ++low;
+    if (templ.V(i, 2) > 0.3) ++high;
+  }
+  for (Eigen::Index i = 0; i < templ.V.rows(); ++i) {
+    if (templ.V(i, 2) < -0.3) t.emplace_back(0, static_cast<int>(i), 1.0 / low);
+    if (templ.V(i, 2) > 0.3) t.emplace_back(1, static_cast<int>(i), 1.0 / high);
+  }
+  ASSERT_GT(low, 0);
+  ASSERT_GT(high, 0);
+  Eigen::SparseMatrix<double, Eigen::RowMajor> ends(2, templ.V.rows());
+  ends.setFromTriplets(t.begin(), t.end());
+  const auto moved = [&](const Vertices& V) { return ((ends * V) - (ends * start)).norm(); };
+
+  ReconstructionOptions o;
+  o.max_iterations = 300;
+  const ReconstructionResult free = reconstruct_from_coordinates(start, topo, omega, o);
+  o.anchor = &ends;
+  o.anchor_weight = 0;
+  const ReconstructionResult zero = reconstruct_from_coordinates(start, topo, omega, o);
+  // A penalty method: the anchored points' violation falls as the weight grows, E_human's share
+  // of the minimum rises (the price of holding them), and a weight that dominates holds them.
+  o.anchor_weight = 1e3;
+  const ReconstructionResult mid = reconstruct_from_coordinates(start, topo, omega, o);
+  o.anchor_weight = 1e5;
+  const ReconstructionResult held = reconstruct_from_coordinates(start, topo, omega, o);
+  std::printf("anchored points moved %.2f mm (weight 1e3), %.2f mm (1e5); E_human alone: %.2f mm\n",
+              1e3 * moved(mid.V), 1e3 * moved(held.V), 1e3 * moved(free.V));
+  EXPECT_EQ(zero.V, free.V);
+  EXPECT_LT(moved(mid.V), moved(free.V));
+  EXPECT_LT(moved(held.V), moved(mid.V));
+  EXPECT_LT(moved(held.V), 0.05 * moved(free.V));
+  EXPECT_GT(held.final_energy, free.final_energy);
+  EXPECT_LT(held.final_energy, held.initial_energy);
+  // Bad input: an anchor of another size, a negative weight.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> wrong(2, templ.V.rows() - 1);
+  o.anchor = &wrong;
+  EXPECT_THROW(reconstruct_from_coordinates(start, topo, omega, o), InvalidInput);
+  o.anchor = &ends;
+  o.anchor_weight = -1;
+  EXPECT_THROW(reconstruct_from_coordinates(start, topo, omega, o), InvalidInput);
+}
+
 TEST(Reconstruction, ScalesToTheTargetAboutTheCentroid) {
   const Mesh templ = testing::limb_template(12, 16);
   const LaplaceTopology topo(templ.F, templ.V.rows());
