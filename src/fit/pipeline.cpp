@@ -216,26 +216,31 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   est.mean = r.mean;
   est.bounded = r.bounded;
   est.scale_of_z = est.scale = r.scale;
-  // Target s of every frame's body (index k of `fitted`); r.frames[k] has s = r.scale.
+  // Frame k of `fitted`: its posture, its confidence weight, a mesh of it un-skinned to the
+  // standard posture (which also removes the root transform, scale included).
+  const auto posture = [&](size_t k) -> const Posture& {
+    return frames[static_cast<size_t>(est.frames[k])].posture;
+  };
+  const auto weight = [&](size_t k) { return confidence.empty() ? 1.0 : confidence[k]; };
+  const auto unskinned = [&](const Vertices& V, size_t k) {
+    return unskin_vertices(V, model_.rigged.weights,
+                           bone_transforms(model_.rigged.skeleton, posture(k)));
+  };
+  // Target s of every frame's body; r.frames[k] has s = r.scale.
   std::vector<double> frame_target(fitted.size(), r.scale);
   if (options_.scale_source != ScaleSource::kShapeSpace) {
     std::vector<double> unposed(fitted.size(), 0);
     if (options_.scale_source == ScaleSource::kUnposedFrames) {
-      for (size_t k = 0; k < fitted.size(); ++k) {
-        const Posture& p = frames[static_cast<size_t>(est.frames[k])].posture;
-        const Vertices u = unskin_vertices(fitted[k], model_.rigged.weights,
-                                           bone_transforms(model_.rigged.skeleton, p));
-        unposed[k] = scale_of(u) * p.scale;  // un-skinning removes the root scale too
-      }
+      for (size_t k = 0; k < fitted.size(); ++k)
+        unposed[k] = scale_of(unskinned(fitted[k], k)) * posture(k).scale;
     }
     const std::vector<double>& s = options_.scale_source == ScaleSource::kUnposedFrames
                                        ? unposed
                                        : r.frame_scales;
     double sum = 0, wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
-      const double w = confidence.empty() ? 1.0 : confidence[k];
-      sum += w * s[k];
-      wsum += w;
+      sum += weight(k) * s[k];
+      wsum += weight(k);
     }
     if (wsum > 0) est.scale = sum / wsum;
     for (size_t k = 0; k < fitted.size(); ++k)
@@ -269,18 +274,14 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   Vertices start = model_.rigged.V;
   rec.max_iterations = options_.standard_body_iterations;
   if (options_.standard_body_start == StandardBodyStart::kUnposedFrames) {
-    start.setZero();
+    // The frames land on the template's place (un-skinning removes the root transform).
+    Vertices sum = Vertices::Zero(start.rows(), 3);
     double wsum = 0;
     for (size_t k = 0; k < est.frames.size(); ++k) {
-      const FrameFit& f = frames[static_cast<size_t>(est.frames[k])];
-      const double w = confidence.empty() ? 1.0 : confidence[k];
-      // Un-skinning also removes the root transform: the frames land on the template's place.
-      start += w * unskin_vertices(f.body, model_.rigged.weights,
-                                   bone_transforms(model_.rigged.skeleton, f.posture));
-      wsum += w;
+      sum += weight(k) * unskinned(frames[static_cast<size_t>(est.frames[k])].body, k);
+      wsum += weight(k);
     }
-    if (wsum > 0) start /= wsum;
-    else start = model_.rigged.V;
+    if (wsum > 0) start = sum / wsum;
     rec.max_iterations = options_.restriction_iterations;
   }
   est.body_standard = reconstruct_from_coordinates(start, topo_, omega, rec).V;
