@@ -314,7 +314,10 @@ void print_squat(const char* name, const SquatErrors& e) {
             << mean_of(e.fitted, 1) * 1000 << " mm (drift " << drift(e.fitted) * 1000
             << "), body to the uncorrupted scan " << mean_of(e.to_scan) * 1000 << " mm (drift "
             << drift(e.to_scan) * 1000 << "), body to the truth " << mean_of(e.truth) * 1000
-            << " mm (drift " << drift(e.truth) * 1000 << ")\n";
+            << " mm (drift " << drift(e.truth) * 1000 << ")\n[ measured ] per frame, predicted / fitted landmarks (mm):";
+  for (size_t i = 0; i < e.predicted.size(); ++i)
+    std::cout << " " << std::lround(e.predicted[i] * 1000) << "/" << std::lround(e.fitted[i] * 1000);
+  std::cout << "\n";
 }
 
 const SquatErrors& clean_squat() {
