@@ -253,7 +253,7 @@ TEST(FitAccuracy, DressedFivePosturesJointlyHeightWithinTwoCentimetres) {
 
 // Check 3, the 31-frame squat: a held-out bare subject (seed 907) squatting down and up (frame
 // 16 the deepest), 5 mm scans (the scanner's default), landmarks given on frame 1 only, the
-// cached proxy model, default FitOptions. Per frame: the step-1 (predicted) landmarks and the
+// 12-subject tracking model (tracking_test_model(), like `bench fit`'s), default FitOptions. Per frame: the step-1 (predicted) landmarks and the
 // fitted body's landmarks against the truth, the restricted body's mean distance to the
 // uncorrupted scan (the paper's measure, §6.3) and to the true body.
 struct SquatErrors {
@@ -262,7 +262,7 @@ struct SquatErrors {
 };
 
 SquatErrors fit_squat(const NoiseOptions& noise) {
-  const Model& model = testing::proxy_test_model();
+  const Model& model = testing::tracking_test_model();
   const TempDir tmp;
   ScanSetOptions o;
   o.out = tmp / "s";
@@ -301,17 +301,19 @@ double mean_of(const std::vector<double>& v, size_t from = 0) {
          static_cast<double>(v.size() - from);
 }
 
-// The issue's drift: the largest |e(i) − e(32 − i)|, i = 1..15 (1-based frames).
-double drift(const std::vector<double>& e) {
+// The issue's drift: the largest |e(i) − e(32 − i)| over 1-based frames i = first..15. Landmark
+// errors start at i = 2: frame 1's landmarks are given, not tracked.
+double drift(const std::vector<double>& e, size_t first = 1) {
   double d = 0;
-  for (size_t i = 0; i < 15; ++i) d = std::max(d, std::abs(e[i] - e[30 - i]));
+  for (size_t i = first - 1; i < 15; ++i) d = std::max(d, std::abs(e[i] - e[30 - i]));
   return d;
 }
 
 void print_squat(const char* name, const SquatErrors& e) {
-  std::cout << "[ measured ] squat, " << name << ": predicted landmarks " << mean_of(e.predicted, 1) * 1000
-            << " mm (drift " << drift(e.predicted) * 1000 << "), fitted landmarks "
-            << mean_of(e.fitted, 1) * 1000 << " mm (drift " << drift(e.fitted) * 1000
+  std::cout << "[ measured ] squat, " << name << ": predicted landmarks "
+            << mean_of(e.predicted, 1) * 1000 << " mm (drift " << drift(e.predicted, 2) * 1000
+            << "), fitted landmarks " << mean_of(e.fitted, 1) * 1000 << " mm (drift "
+            << drift(e.fitted, 2) * 1000
             << "), body to the uncorrupted scan " << mean_of(e.to_scan) * 1000 << " mm (drift "
             << drift(e.to_scan) * 1000 << "), body to the truth " << mean_of(e.truth) * 1000
             << " mm (drift " << drift(e.truth) * 1000 << ")\n[ measured ] per frame, predicted / fitted landmarks (mm):";
@@ -325,17 +327,18 @@ const SquatErrors& clean_squat() {
   return e;
 }
 
-// "Every frame tracked; predicted landmarks within 3 cm of the truth on average; no drift".
-// The drift is asserted on the fitted landmarks and on the paper's measure (the distance to
-// the scan); the predicted landmarks' and the true-body error's drift are printed (measured
-// 2026-12-13 on the benchmark's sequence: 3.8 and 6.1 mm, docs/RESULTS.md).
+// "Every frame tracked; predicted landmarks within 3 cm of the truth on average; no drift (the
+// error of frame i and frame 32−i differ by at most 3 mm)": the drift is asserted on the
+// landmark errors and on the paper's error (the distance to the scan, §6.3); the true body's
+// error drift is printed (it scatters from frame to frame; docs/RESULTS.md, session 4).
 TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDrift) {
   const SquatErrors& e = clean_squat();
   print_squat("clean", e);
   ASSERT_EQ(e.failed, 0);
   ASSERT_EQ(e.predicted.size(), 31u);
   EXPECT_LT(mean_of(e.predicted, 1), 0.03);  // frame 1's are given
-  EXPECT_LE(drift(e.fitted), 0.003);
+  EXPECT_LE(drift(e.predicted, 2), 0.003);
+  EXPECT_LE(drift(e.fitted, 2), 0.003);
   EXPECT_LE(drift(e.to_scan), 0.003);
 }
 

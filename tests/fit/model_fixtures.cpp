@@ -32,13 +32,14 @@ fs::path cache_dir() {
 
 namespace {
 
-// The test databases: 8 subjects × 3 postures, seed 11, in the given topology.
-void generate_test_database(const fs::path& out, const std::string& resolution) {
+// The test databases: 8 subjects × 3 postures, seed 11, in the given topology (or others).
+void generate_test_database(const fs::path& out, const std::string& resolution, int subjects = 8,
+                            std::uint64_t seed = 11) {
   DatabaseOptions o;
   o.out = out;
-  o.subjects = 8;
+  o.subjects = subjects;
   o.postures = 3;
-  o.seed = 11;
+  o.seed = seed;
   o.resolution = resolution;
   generate_database(test_factory(), o);
 }
@@ -85,6 +86,14 @@ const Model& proxy_test_model() {
   static const Model model = cached<Model>(
       "proxy_model.npz", read_model, write_model, generate_proxy_test_database,
       [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; }, 150);
+  return model;
+}
+
+const Model& tracking_test_model() {
+  static const Model model = cached<Model>(
+      "proxy_tracking_model.npz", read_model, write_model,
+      [](const fs::path& out) { generate_test_database(out, "proxy:female1605", 12, 1007); },
+      [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; });
   return model;
 }
 
