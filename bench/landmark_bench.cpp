@@ -111,6 +111,11 @@ void BM_LandmarkPredict(benchmark::State& state) {
   const Setup& s = setup(static_cast<int>(state.range(0)));
   LandmarkPredictionOptions o;
   o.canonical_landmarks = static_cast<int>(state.range(1));
+  const bool paper = state.range(2) == 1;
+  if (paper) {  // the paper's potentials (§5.1), no motion prior
+    o.node_weight = o.edge_weight = 1;
+    o.motion_sigma = 0;
+  }
   LandmarkPredictionResult r;
   double desc = 0, canon = 0, infer = 0;
   for (auto _ : state) {
@@ -123,10 +128,11 @@ void BM_LandmarkPredict(benchmark::State& state) {
   state.counters["descriptors_ms"] = 1000 * desc / n;
   state.counters["canonical_ms"] = 1000 * canon / n;
   state.counters["inference_ms"] = 1000 * infer / n;
-  label(state, s);
+  state.SetLabel(std::to_string(s.frame.V.rows()) + " vertices, " +
+                 (paper ? "paper potentials" : "default potentials"));
 }
 BENCHMARK(BM_LandmarkPredict)
-    ->ArgsProduct({{0, 1}, {300, 100}})
+    ->ArgsProduct({{0, 1}, {300, 100}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MeasureProcessCPUTime();

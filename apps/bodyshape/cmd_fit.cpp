@@ -49,11 +49,13 @@ std::vector<double> parse_weights(const std::string& text) {
 const CommandRegistrar kFit(300, [](CLI::App& app) {
   struct Args {
     std::string model, landmarks, out, mode = "sequence", weights, tracking = "markov",
-                                       method = "ours", track_from = "fit",
-                                       scale_from = "unposed", standard_from = "frames";
+                                       method = "ours", track_from = "fit", scale_from = "unposed",
+                                       standard_from = "frames";
     std::vector<std::string> frames;
     bool resume = false, no_shape = false, no_extrapolation = false;
     double snap = 0.05, anchor = FitOptions{}.restriction_anchor_weight;
+    LandmarkPredictionOptions prediction;
+    bool paper_potentials = false;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
@@ -96,6 +98,24 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
   cmd->add_flag("--no-extrapolation", a->no_extrapolation,
                 "Centre frame i's label sets on frame i-1's landmarks (the paper) instead of a "
                 "constant-velocity extrapolation of frames i-2, i-1");
+  cmd->add_option("--node-potential", a->prediction.node_weight,
+                  "Weight of the descriptor node potentials in the landmark prediction (markov "
+                  "tracking; 1 = the paper, 0 = not computed)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--edge-potential", a->prediction.edge_weight,
+                  "Weight of the canonical-form edge potentials in the landmark prediction (1 = "
+                  "the paper, 0 = not computed)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--motion-prior", a->prediction.motion_sigma,
+                  "Standard deviation (m) of the Gaussian motion prior on each predicted "
+                  "landmark around its label set's centre (0 = none, the paper)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--paper-potentials", a->paper_potentials,
+                "The paper's landmark prediction potentials: --node-potential 1 "
+                "--edge-potential 1 --motion-prior 0 (overrides those three)");
   cmd->add_option("--scale-from", a->scale_from,
                   "Scale s of the estimated body (step 4): unposed = the fitted frames un-skinned "
                   "to the standard posture; posed = the frames as fitted; shape-space = "
@@ -141,6 +161,11 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.tracking = parse_landmark_tracking(a->tracking);
     fo.track_from_fit = a->track_from == "fit";
     fo.extrapolate_motion = !a->no_extrapolation;
+    fo.prediction = a->prediction;
+    if (a->paper_potentials) {
+      fo.prediction.node_weight = fo.prediction.edge_weight = 1;
+      fo.prediction.motion_sigma = 0;
+    }
     fo.scale_source = parse_scale_source(a->scale_from);
     fo.restriction_anchor_weight = a->anchor;
     fo.standard_body_start = a->standard_from == "template" ? StandardBodyStart::kTemplate

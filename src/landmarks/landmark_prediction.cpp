@@ -34,6 +34,9 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
   if (!previous.allFinite())
     throw InvalidInput("landmark prediction: non-finite previous landmarks");
   if (o.labels < 1) throw InvalidInput("landmark prediction: need at least one label per landmark");
+  if (!(o.motion_sigma >= 0) || !(o.node_weight >= 0) || !(o.edge_weight >= 0))
+    throw InvalidInput(
+        "landmark prediction: the motion prior's sigma and the potentials' weights must be >= 0");
   // Work on the connected component nearest to the previous landmarks (scans may carry specks).
   int count = 0;
   const Eigen::VectorXi comp = connected_components(frame.F, frame.V.rows(), &count);
@@ -57,23 +60,29 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
   const FastMarching fm(m.V, m.F);
   // Descriptors on the smooth surface, as in training (subdivision keeps the vertex indices).
   std::optional<FastMarching> fine;
-  if (o.descriptor_max_edge > 0 && mean_edge_length(m.V, m.F) > o.descriptor_max_edge)
+  const bool use_nodes = o.node_weight != 0;
+  if (use_nodes && o.descriptor_max_edge > 0 && mean_edge_length(m.V, m.F) > o.descriptor_max_edge)
     fine.emplace(loop_subdivide_to(m, o.descriptor_max_edge));
 
   // Edge potentials need the frame's canonical form, aligned to the training canonical space by
   // the previous landmarks (their nearest vertices). Landmark MDS places every vertex from its
   // own distances to the sources, so embedding all vertices costs little beyond the marches.
-  CanonicalFormOptions co;
-  co.num_landmarks = std::min<int>(o.canonical_landmarks, static_cast<int>(m.V.rows()));
-  co.seed = o.seed;
-  const CanonicalFormResult cf = canonical_form(fm, co);
-  LandmarkPositions prev_canon;
-  for (int k = 0; k < kNumLandmarks; ++k) {
-    Eigen::Index v = 0;
-    (m.V.rowwise() - previous.row(k)).rowwise().squaredNorm().minCoeff(&v);
-    prev_canon.row(k) = cf.V.row(v);
+  const bool use_edges = o.edge_weight != 0;
+  CanonicalFormResult cf;
+  Eigen::Affine3d T = Eigen::Affine3d::Identity();
+  if (use_edges) {
+    CanonicalFormOptions co;
+    co.num_landmarks = std::min<int>(o.canonical_landmarks, static_cast<int>(m.V.rows()));
+    co.seed = o.seed;
+    cf = canonical_form(fm, co);
+    LandmarkPositions prev_canon;
+    for (int k = 0; k < kNumLandmarks; ++k) {
+      Eigen::Index v = 0;
+      (m.V.rowwise() - previous.row(k)).rowwise().squaredNorm().minCoeff(&v);
+      prev_canon.row(k) = cf.V.row(v);
+    }
+    T = align_landmarks(prev_canon, model.reference, true);
   }
-  const Eigen::Affine3d T = align_landmarks(prev_canon, model.reference, true);
   r.canonical_seconds = lap();
 
   // Node potentials, computed once per vertex (label sets of nearby landmarks overlap).
@@ -100,9 +109,10 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
 
   // Exact max-product (Viterbi) on the tree in log space, rooted at head_top (node 0): the tree
   // edges are listed parent first in kLandmarkTree, so a reverse sweep visits children first.
+  const double prior = o.motion_sigma > 0 ? 0.5 / (o.motion_sigma * o.motion_sigma) : 0.0;
   auto infer = [&](const std::array<std::vector<int>, kNumLandmarks>& labels,
                    std::array<int, kNumLandmarks>& vertex) {
-    ensure_descriptors(labels);
+    if (use_nodes) ensure_descriptors(labels);
     std::array<Eigen::VectorXd, kNumLandmarks> belief;
     std::array<std::vector<Eigen::Vector3d>, kNumLandmarks> canon;  // aligned, per label
     for (int k = 0; k < kNumLandmarks; ++k) {
@@ -110,10 +120,14 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
       belief[static_cast<size_t>(k)].resize(static_cast<Eigen::Index>(l.size()));
       canon[static_cast<size_t>(k)].resize(l.size());
       for (size_t i = 0; i < l.size(); ++i) {
+        const double node =
+            use_nodes
+                ? o.node_weight * model.node[static_cast<size_t>(k)].log_density(
+                                      desc.row(desc_row[static_cast<size_t>(l[i])]).transpose())
+                : 0.0;
         belief[static_cast<size_t>(k)](static_cast<Eigen::Index>(i)) =
-            model.node[static_cast<size_t>(k)].log_density(
-                desc.row(desc_row[static_cast<size_t>(l[i])]).transpose());
-        canon[static_cast<size_t>(k)][i] = T * cf.V.row(l[i]).transpose();
+            node - prior * (m.V.row(l[i]) - previous.row(k)).squaredNorm();
+        if (use_edges) canon[static_cast<size_t>(k)][i] = T * cf.V.row(l[i]).transpose();
       }
     }
     std::array<Eigen::VectorXi, kNumLandmarks - 1> back;  // back[e](parent label) = child label
@@ -133,6 +147,13 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
       const auto np = static_cast<int>(ca.size()), nc = static_cast<int>(cc.size());
       Eigen::VectorXd msg(np);
       back[static_cast<size_t>(e)].resize(np);
+      if (!use_edges) {  // the child's best label, whatever the parent's
+        Eigen::Index j = 0;
+        msg.setConstant(bc.maxCoeff(&j));
+        back[static_cast<size_t>(e)].setConstant(static_cast<int>(j));
+        belief[static_cast<size_t>(p)] += msg;
+        continue;
+      }
 #pragma omp parallel for schedule(static)
       for (int i = 0; i < np; ++i) {
         const Eigen::Vector3d a = ca[static_cast<size_t>(i)];
@@ -144,7 +165,7 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
           Eigen::Vector4d f;
           f << len, len > 0 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::Zero();
           const Eigen::Vector4d x = f - mu;
-          const double v = -0.5 * (x.dot(P * x) + norm_const) + bc(j);
+          const double v = -0.5 * o.edge_weight * (x.dot(P * x) + norm_const) + bc(j);
           if (v > best) {
             best = v;
             arg = j;

@@ -196,8 +196,8 @@ const DressedFits& dressed_fits() {
                 << vertex_error(f.fitted, t.V) * 1000 << " mm, body (alone) "
                 << vertex_error(one[0].body, t.V) * 1000 << " mm; s of T_i "
                 << fitter.scale_of(f.fitted) << ", of the true posed body " << fitter.scale_of(t.V)
-                << ", of T_i un-skinned " << e.scale << " m; seconds: posture "
-                << f.seconds.posture << ", shape " << f.seconds.shape << "\n";
+                << ", of T_i un-skinned " << e.scale << " m; seconds: posture " << f.seconds.posture
+                << ", shape " << f.seconds.shape << "\n";
     }
     FitOptions fz = fo;
     fz.scale_source = ScaleSource::kShapeSpace;
@@ -253,9 +253,10 @@ TEST(FitAccuracy, DressedFivePosturesJointlyHeightWithinTwoCentimetres) {
 
 // Check 3, the 31-frame squat: a held-out bare subject (seed 907) squatting down and up (frame
 // 16 the deepest), 5 mm scans (the scanner's default), landmarks given on frame 1 only, the
-// 12-subject tracking model (tracking_test_model(), like `bench fit`'s), default FitOptions. Per frame: the step-1 (predicted) landmarks and the
-// fitted body's landmarks against the truth, the restricted body's mean distance to the
-// uncorrupted scan (the paper's measure, §6.3) and to the true body.
+// 12-subject tracking model (tracking_test_model(), like `bench fit`'s), default FitOptions. Per
+// frame: the step-1 (predicted) landmarks and the fitted body's landmarks against the truth, the
+// restricted body's mean distance to the uncorrupted scan (the paper's measure, §6.3) and to the
+// true body.
 struct SquatErrors {
   std::vector<double> predicted, fitted, to_scan, truth;  ///< per frame, metres
   int failed = 0;
@@ -313,12 +314,14 @@ void print_squat(const char* name, const SquatErrors& e) {
   std::cout << "[ measured ] squat, " << name << ": predicted landmarks "
             << mean_of(e.predicted, 1) * 1000 << " mm (drift " << drift(e.predicted, 2) * 1000
             << "), fitted landmarks " << mean_of(e.fitted, 1) * 1000 << " mm (drift "
-            << drift(e.fitted, 2) * 1000
-            << "), body to the uncorrupted scan " << mean_of(e.to_scan) * 1000 << " mm (drift "
-            << drift(e.to_scan) * 1000 << "), body to the truth " << mean_of(e.truth) * 1000
-            << " mm (drift " << drift(e.truth) * 1000 << ")\n[ measured ] per frame, predicted / fitted landmarks (mm):";
+            << drift(e.fitted, 2) * 1000 << "), body to the uncorrupted scan "
+            << mean_of(e.to_scan) * 1000 << " mm (drift " << drift(e.to_scan) * 1000
+            << "), body to the truth " << mean_of(e.truth) * 1000 << " mm (drift "
+            << drift(e.truth) * 1000
+            << ")\n[ measured ] per frame, predicted / fitted landmarks (mm):";
   for (size_t i = 0; i < e.predicted.size(); ++i)
-    std::cout << " " << std::lround(e.predicted[i] * 1000) << "/" << std::lround(e.fitted[i] * 1000);
+    std::cout << " " << std::lround(e.predicted[i] * 1000) << "/"
+              << std::lround(e.fitted[i] * 1000);
   std::cout << "\n";
 }
 
@@ -329,37 +332,42 @@ const SquatErrors& clean_squat() {
 
 // "Every frame tracked; predicted landmarks within 3 cm of the truth on average; no drift (the
 // error of frame i and frame 32−i differ by at most 3 mm)". Asserted here: every frame tracked,
-// the fitted body's landmarks within 3 cm and without drift, and no drift of the paper's error
-// (the distance to the scan, §6.3). Measured 2026-12-13: fitted landmarks 8.5 mm (drift 1.8 mm),
-// distance to the scan 4.7 mm (drift 0.7 mm); the true body's error 9.9 mm (drift 2.8 mm,
-// printed). The step-1 predictions are the next test.
+// the step-1 predictions within 3 cm, the fitted body's landmarks within 3 cm and without drift,
+// and no drift of the paper's error (the distance to the scan, §6.3). Measured 2026-12-13
+// (session 5, default prediction potentials): predictions 13.5 mm (the paper's potentials:
+// 30.6 mm), fitted landmarks 7.4 mm (drift 2.7 mm), distance to the scan 4.5 mm (drift 0.6 mm);
+// the true body's error 9.2 mm (drift 2.1 mm, printed). The drift of the predictions is the
+// next test.
 TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDrift) {
   const SquatErrors& e = clean_squat();
   print_squat("clean", e);
   ASSERT_EQ(e.failed, 0);
   ASSERT_EQ(e.predicted.size(), 31u);
+  EXPECT_LT(mean_of(e.predicted, 1), 0.03);  // frame 1's are given
   EXPECT_LT(mean_of(e.fitted, 1), 0.03);
   EXPECT_LE(drift(e.fitted, 2), 0.003);
   EXPECT_LE(drift(e.to_scan), 0.003);
 }
 
-// The issue's check on the step-1 (Markov network) predictions themselves. Fails on this
-// subject (measured 2026-12-13: 30.6 mm on average, drift 4.5 mm, with this model and with the
-// 8-subject proxy_test_model() alike; on `bench fit`'s subject 26.0 mm, drift 3.8 mm:
-// docs/RESULTS.md, session 4), so disabled until the prediction improves; run with
+// The drift check applied to the step-1 predictions themselves. Fails (measured 2026-12-13,
+// session 5: 4.4 mm; the predictions err 24 mm at the deepest frames 15–18, where the motion
+// turns and the constant-velocity extrapolation overshoots, against 18–20 mm at their mirror
+// frames 14–17), so disabled; run with
 //   build/bodyshape_tests --gtest_also_run_disabled_tests --gtest_filter='FitAccuracy.*Squat*'
-TEST(FitAccuracy, DISABLED_SquatThirtyOneFramesPredictedLandmarksWithinThreeCentimetres) {
+TEST(FitAccuracy, DISABLED_SquatThirtyOneFramesPredictedLandmarksDoNotDrift) {
   const SquatErrors& e = clean_squat();
   print_squat("clean", e);
   ASSERT_EQ(e.predicted.size(), 31u);
-  EXPECT_LT(mean_of(e.predicted, 1), 0.03);  // frame 1's are given
   EXPECT_LE(drift(e.predicted, 2), 0.003);
 }
 
 // "With Gaussian noise, outliers and holes the error rises by at most 50 % over the clean
 // sequence": the distance of the body to the uncorrupted scan and its error to the true body.
-// Three more 31-frame fits (about 4 minutes each here), so disabled in the default suite; the
+// Three more 31-frame fits (about 2.5 minutes each here), so disabled in the default suite; the
 // full E3 protocol measures the same on 10 mm scans (docs/RESULTS.md, session 4: +16 % at most).
+// Measured 2026-12-13 (session 5): outliers and holes raise neither error by more than 1 %;
+// 5 mm Gaussian noise raises the distance to the scan by 36 % but the error to the true body
+// by 107 % (9.2 → 19.0 mm; fitted landmarks 7.4 → 16.1 mm): fails.
 TEST(FitAccuracy, DISABLED_SquatThirtyOneFramesNoiseRaisesTheErrorByAtMostHalf) {
   const SquatErrors& clean = clean_squat();
   print_squat("clean", clean);

@@ -9,8 +9,10 @@
 #include <random>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/geodesic/canonical_form.h"
 #include "bodyshape/geodesic/disk_area.h"
 #include "bodyshape/geodesic/fast_marching.h"
+#include "bodyshape/mesh/primitives.h"
 #include "bodyshape/synth/population.h"
 #include "bodyshape/synth/subject.h"
 #include "test_util.h"
@@ -59,6 +61,183 @@ TEST(LandmarkModel, ProcrustesRecoversRigidMotionsAndReflections) {
   for (int k = 0; k < kNumLandmarks; ++k) back.row(k) = (R * a.row(k).transpose()).transpose();
   EXPECT_LT((back - m).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_GT(align_landmarks(a, m, false).linear().determinant(), 0);
+}
+
+// A hand-made landmark model on a sphere for the inference checks: node Gaussians around the
+// descriptors of random vertices, edge Gaussians around the aligned canonical-form features of
+// the previous landmarks' vertices, broad enough that the potentials compete.
+struct SphereCase {
+  Mesh mesh = icosphere(0.3, 3);
+  LandmarkModel model;
+  LandmarkPositions previous;
+  std::array<int, kNumLandmarks> previous_vertex{};
+};
+
+SphereCase sphere_case(const LandmarkPredictionOptions& po) {
+  SphereCase c;
+  std::mt19937_64 rng(5);
+  // A bumpy sphere: the icosphere's symmetries would make descriptors tie exactly.
+  std::uniform_real_distribution<double> bump(0.97, 1.03);
+  for (Eigen::Index v = 0; v < c.mesh.V.rows(); ++v) c.mesh.V.row(v) *= bump(rng);
+  std::uniform_int_distribution<int> vertex(0, int(c.mesh.V.rows()) - 1);
+  std::normal_distribution<double> noise(0, 1);
+  c.model.radii = Eigen::Vector3d(0.03, 0.06, 0.09);
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    c.previous_vertex[size_t(k)] = vertex(rng);
+    c.previous.row(k) = c.mesh.V.row(c.previous_vertex[size_t(k)]);
+  }
+  const FastMarching fm(c.mesh.V, c.mesh.F);
+  CanonicalFormOptions co;
+  co.num_landmarks = po.canonical_landmarks;
+  co.seed = po.seed;
+  const CanonicalFormResult cf = canonical_form(fm, co);
+  for (int k = 0; k < kNumLandmarks; ++k)
+    c.model.reference.row(k) = cf.V.row(c.previous_vertex[size_t(k)]);
+  const auto gaussian = [](const Eigen::VectorXd& mean, double sd) {
+    Gaussian g;
+    g.mean = mean;
+    g.covariance = Eigen::MatrixXd::Identity(mean.size(), mean.size()) * sd * sd;
+    g.precision = g.covariance.inverse();
+    g.log_det = std::log(g.covariance.determinant());
+    return g;
+  };
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    const std::vector<int> v = {vertex(rng)};
+    c.model.node[size_t(k)] =
+        gaussian(disk_area_descriptors(fm, v, c.model.radii).row(0).transpose(), 0.01);
+  }
+  for (int e = 0; e < kNumLandmarks - 1; ++e) {
+    Eigen::Vector4d f = edge_feature(c.model.reference, e);
+    f(0) *= 1 + 0.2 * noise(rng);
+    c.model.edge[size_t(e)] = gaussian(f, 0.05);
+  }
+  return c;
+}
+
+// The `labels` vertices nearest to p, nearest first (the label set of §5.1, brute force).
+std::vector<int> nearest_vertices(const Mesh& m, const Eigen::RowVector3d& p, int labels) {
+  std::vector<std::pair<double, int>> d;
+  for (int v = 0; v < m.V.rows(); ++v) d.push_back({(m.V.row(v) - p).squaredNorm(), v});
+  std::sort(d.begin(), d.end());
+  std::vector<int> out;
+  for (int i = 0; i < labels; ++i) out.push_back(d[size_t(i)].second);
+  return out;
+}
+
+TEST(LandmarkPrediction, MaxProductIsTheExactJointMaximum) {
+  // Paper §5.1: exact max-product on the tree. With 3 labels per landmark the 3^14 joint
+  // labellings are enumerated; the prediction must be the best one, with its log potential.
+  LandmarkPredictionOptions po;
+  po.labels = 3;
+  po.canonical_landmarks = 30;
+  po.descriptor_max_edge = 0;
+  po.node_weight = 1;
+  po.edge_weight = 1;
+  po.motion_sigma = 0.02;  // all three terms of the potential
+  const SphereCase c = sphere_case(po);
+  const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
+
+  const FastMarching fm(c.mesh.V, c.mesh.F);
+  CanonicalFormOptions co;
+  co.num_landmarks = po.canonical_landmarks;
+  co.seed = po.seed;
+  const CanonicalFormResult cf = canonical_form(fm, co);
+  LandmarkPositions prev_canon;
+  for (int k = 0; k < kNumLandmarks; ++k)
+    prev_canon.row(k) = cf.V.row(c.previous_vertex[size_t(k)]);
+  const Eigen::Affine3d T = align_landmarks(prev_canon, c.model.reference, true);
+  std::array<std::vector<int>, kNumLandmarks> labels;
+  std::array<std::array<double, 3>, kNumLandmarks> node{};  // log node potential + prior
+  std::array<std::array<Eigen::Vector3d, 3>, kNumLandmarks> canon{};
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    labels[size_t(k)] = nearest_vertices(c.mesh, c.previous.row(k), 3);
+    const Eigen::MatrixXd D = disk_area_descriptors(fm, labels[size_t(k)], c.model.radii);
+    for (int i = 0; i < 3; ++i) {
+      const int v = labels[size_t(k)][size_t(i)];
+      node[size_t(k)][size_t(i)] = c.model.node[size_t(k)].log_density(D.row(i).transpose()) -
+                                   0.5 * (c.mesh.V.row(v) - c.previous.row(k)).squaredNorm() /
+                                       (po.motion_sigma * po.motion_sigma);
+      canon[size_t(k)][size_t(i)] = T * cf.V.row(v).transpose();
+    }
+  }
+  // Edge log potentials of every (parent label, child label) pair.
+  std::array<std::array<std::array<double, 3>, 3>, kNumLandmarks - 1> edge{};
+  for (int e = 0; e < kNumLandmarks - 1; ++e) {
+    const auto [a, b] = kLandmarkTree[size_t(e)];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const Eigen::Vector3d d = canon[size_t(b)][size_t(j)] - canon[size_t(a)][size_t(i)];
+        Eigen::VectorXd f(4);
+        f << d.norm(), d / d.norm();
+        edge[size_t(e)][size_t(i)][size_t(j)] = c.model.edge[size_t(e)].log_density(f);
+      }
+  }
+  double best = -std::numeric_limits<double>::infinity();
+  std::array<int, kNumLandmarks> arg{}, x{};
+  for (int code = 0; code < 4782969; ++code) {  // 3^14
+    int rest = code;
+    for (int k = 0; k < kNumLandmarks; ++k, rest /= 3) x[size_t(k)] = rest % 3;
+    double sum = 0;
+    for (int k = 0; k < kNumLandmarks; ++k) sum += node[size_t(k)][size_t(x[size_t(k)])];
+    for (int e = 0; e < kNumLandmarks - 1; ++e) {
+      const auto [a, b] = kLandmarkTree[size_t(e)];
+      sum += edge[size_t(e)][size_t(x[size_t(a)])][size_t(x[size_t(b)])];
+    }
+    if (sum > best) {
+      best = sum;
+      arg = x;
+    }
+  }
+  EXPECT_NEAR(r.log_potential, best, 1e-9 * std::abs(best));
+  for (int k = 0; k < kNumLandmarks; ++k)
+    EXPECT_EQ(r.vertex[size_t(k)], labels[size_t(k)][size_t(arg[size_t(k)])])
+        << kLandmarkNames[size_t(k)];
+}
+
+TEST(LandmarkPrediction, MotionPriorAloneSnapsToTheNearestVertex) {
+  // With both potentials weighted 0, only the motion prior is left: every landmark goes to the
+  // vertex nearest to the point it is predicted from (brute force), whatever the sigma.
+  LandmarkPredictionOptions po;
+  po.node_weight = 0;
+  po.edge_weight = 0;
+  po.motion_sigma = 0.05;
+  po.labels = 50;
+  SphereCase c = sphere_case(po);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> n(0, 0.01);
+  for (int k = 0; k < kNumLandmarks; ++k)
+    c.previous.row(k) += Eigen::RowVector3d(n(rng), n(rng), n(rng));
+  const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
+  for (int k = 0; k < kNumLandmarks; ++k)
+    EXPECT_EQ(r.vertex[size_t(k)], nearest_vertices(c.mesh, c.previous.row(k), 1)[0])
+        << kLandmarkNames[size_t(k)];
+  EXPECT_EQ(r.descriptor_seconds, 0);  // no descriptors computed
+  po.motion_sigma = -1;
+  EXPECT_THROW(predict_landmarks(c.model, c.mesh, c.previous, po), InvalidInput);
+}
+
+TEST(LandmarkPrediction, NodePotentialsAloneTakeEachLabelSetsBest) {
+  // Edges weighted 0 and no prior: the landmarks are independent, each the label of highest
+  // node potential (brute force over its label set).
+  LandmarkPredictionOptions po;
+  po.node_weight = 1;
+  po.edge_weight = 0;
+  po.motion_sigma = 0;
+  po.labels = 40;
+  po.descriptor_max_edge = 0;
+  const SphereCase c = sphere_case(po);
+  const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
+  const FastMarching fm(c.mesh.V, c.mesh.F);
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    const std::vector<int> l = nearest_vertices(c.mesh, c.previous.row(k), po.labels);
+    const Eigen::MatrixXd D = disk_area_descriptors(fm, l, c.model.radii);
+    int best = 0;
+    for (int i = 1; i < po.labels; ++i)
+      if (c.model.node[size_t(k)].log_density(D.row(i).transpose()) >
+          c.model.node[size_t(k)].log_density(D.row(best).transpose()))
+        best = i;
+    EXPECT_EQ(r.vertex[size_t(k)], l[size_t(best)]) << kLandmarkNames[size_t(k)];
+  }
 }
 
 TEST(LandmarkModel, TrueLandmarksRankHighOnHeldOutSubjects) {
@@ -146,6 +325,8 @@ TEST(LandmarkModel, TrueLandmarksRankHighOnHeldOutSubjects) {
       LandmarkPredictionOptions po;
       po.canonical_landmarks = 150;
       po.descriptor_max_edge = o.descriptor_max_edge;
+      po.node_weight = po.edge_weight = 1;  // the paper's potentials, no motion prior
+      po.motion_sigma = 0;
       const LandmarkPredictionResult r = predict_landmarks(model, m, prev, po);
       const double err = (r.landmarks - truth).rowwise().norm().mean();
       sum += err;

@@ -21,6 +21,25 @@ struct LandmarkPredictionOptions {
   /// Frames whose mean edge is longer (metres) are Loop-subdivided for the node descriptors, as
   /// the training meshes are (LandmarkModelOptions::descriptor_max_edge; 0 = never).
   double descriptor_max_edge = 0.006;
+  /// The weights of the three log potentials of a labelling (the paper's §5.1 has the first
+  /// two, each with weight 1, and no prior: node_weight = edge_weight = 1, motion_sigma = 0):
+  ///   node_weight · Σ_k log N(d(v_k); node_k) + edge_weight · Σ_e log N(f_e; edge_e)
+  ///   − Σ_k ‖x(v_k) − c_k‖² / (2 motion_sigma²),
+  /// c_k the point landmark k is predicted from (`previous`; the pipeline passes the motion
+  /// extrapolation of the previous frames' fitted landmarks). A weight of 0 skips that
+  /// potential's computation (the disk descriptors, or the canonical form).
+  ///
+  /// Measured on `bench fit`'s 31-frame squat (proxy model, 5 mm scans; docs/RESULTS.md,
+  /// "Landmark prediction, session 5"): the paper's potentials err 24.8 mm, the descriptor
+  /// potentials alone 26.6 mm, against 14.1 mm for the motion prior alone. The 20-D descriptor
+  /// Gaussians, trained on a few dozen template meshes, are sharp and biased on scans (the
+  /// scanner's smoothing changes the small disks): they pull landmarks off by centimetres.
+  /// Hence the defaults: no node potentials (0, which also saves their 3.7 s per frame), the
+  /// canonical-form edge potentials tempered to 0.3 as a structural prior, and a 1 cm motion
+  /// prior (15.0 mm).
+  double node_weight = 0;
+  double edge_weight = 0.3;
+  double motion_sigma = 0.01;  ///< metres; 0 = no motion prior
 };
 
 struct LandmarkPredictionResult {
