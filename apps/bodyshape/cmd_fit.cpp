@@ -56,6 +56,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     double snap = 0.05, anchor = FitOptions{}.restriction_anchor_weight;
     LandmarkPredictionOptions prediction;
     bool paper_potentials = false;
+    double scan_normal_radius = 0;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
@@ -116,6 +117,11 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
   cmd->add_flag("--paper-potentials", a->paper_potentials,
                 "The paper's landmark prediction potentials: --node-potential 1 "
                 "--edge-potential 1 --motion-prior 0 (overrides those three)");
+  cmd->add_option("--scan-normal-radius", a->scan_normal_radius,
+                  "Average the scan normals over this radius (m) before steps 2-3, for noisy "
+                  "scans (0 = the scan's own normals)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--scale-from", a->scale_from,
                   "Scale s of the estimated body (step 4): unposed = the fitted frames un-skinned "
                   "to the standard posture; posed = the frames as fitted; shape-space = "
@@ -162,6 +168,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.track_from_fit = a->track_from == "fit";
     fo.extrapolate_motion = !a->no_extrapolation;
     fo.prediction = a->prediction;
+    fo.scan_normal_radius = a->scan_normal_radius;
     if (a->paper_potentials) {
       fo.prediction.node_weight = fo.prediction.edge_weight = 1;
       fo.prediction.motion_sigma = 0;

@@ -98,7 +98,7 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   FrameFit f;
   f.index = index;
   const std::string source = "frame " + std::to_string(index);
-  const ScanIndex tree(scan);
+  const ScanIndex tree(scan, options_.scan_normal_radius);
 
   // Step 1 (paper §5.1): landmarks, given or predicted from the previous frame's.
   auto t0 = Clock::now();

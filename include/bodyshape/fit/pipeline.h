@@ -128,6 +128,11 @@ struct FitOptions {
   ScaleSource scale_source = ScaleSource::kUnposedFrames;
   /// Average geodesic distance (the scale s, paper §4.2) of a mesh: sources of the estimate.
   int scale_sources = 64;
+  /// Scan normals averaged over this radius (metres; ScanIndex) for steps 2–3; 0 = the
+  /// scan's own normals (the paper). Measured on `bench fit`'s squat with 4.5 mm Gaussian
+  /// noise (docs/RESULTS.md, session 5): 1.5 cm takes the body's error to the truth from 15.2
+  /// to 14.4 mm, but from 9.5 to 9.7 mm on the clean scans, so it is off by default.
+  double scan_normal_radius = 0;
 };
 
 /// Wall seconds of each step for one frame.
