@@ -57,6 +57,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     LandmarkPredictionOptions prediction;
     bool paper_potentials = false;
     double scan_normal_radius = 0;
+    int scan_smoothing = FitOptions{}.scan_smoothing_iterations;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
@@ -122,6 +123,11 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "scans (0 = the scan's own normals)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--scan-smoothing", a->scan_smoothing,
+                  "Taubin smoothing steps (lambda|mu pairs) applied to every scan before steps "
+                  "1-3, against scanner noise (0 = the raw scans, the paper)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--scale-from", a->scale_from,
                   "Scale s of the estimated body (step 4): unposed = the fitted frames un-skinned "
                   "to the standard posture; posed = the frames as fitted; shape-space = "
@@ -169,6 +175,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.extrapolate_motion = !a->no_extrapolation;
     fo.prediction = a->prediction;
     fo.scan_normal_radius = a->scan_normal_radius;
+    fo.scan_smoothing_iterations = a->scan_smoothing;
     if (a->paper_potentials) {
       fo.prediction.node_weight = fo.prediction.edge_weight = 1;
       fo.prediction.motion_sigma = 0;

@@ -346,6 +346,8 @@ class Context {
             {"prediction_node_weight", fit_ours.prediction.node_weight},
             {"prediction_edge_weight", fit_ours.prediction.edge_weight},
             {"prediction_motion_sigma", fit_ours.prediction.motion_sigma},
+            {"scan_smoothing_iterations", fit_ours.scan_smoothing_iterations},
+            {"scan_normal_radius", fit_ours.scan_normal_radius},
             {"standard_body_start",
              fit_ours.standard_body_start == StandardBodyStart::kTemplate ? "template" : "frames"},
             {"fit_shape", fit_ours.fit_shape}}},

@@ -10,6 +10,7 @@
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/geodesic/fast_marching.h"
 #include "bodyshape/geodesic/sampling.h"
+#include "bodyshape/mesh/smoothing.h"
 #include "bodyshape/skeleton/rigged_template.h"
 #include "bodyshape/skeleton/skinning.h"
 
@@ -53,7 +54,7 @@ ScaleSource parse_scale_source(const std::string& name) {
 }
 
 const char* to_string(ScaleSource s) {
-  return s == ScaleSource::kShapeSpace ? "shape-space"
+  return s == ScaleSource::kShapeSpace    ? "shape-space"
          : s == ScaleSource::kPosedFrames ? "posed"
                                           : "unposed";
 }
@@ -98,7 +99,12 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   FrameFit f;
   f.index = index;
   const std::string source = "frame " + std::to_string(index);
-  const ScanIndex tree(scan, options_.scan_normal_radius);
+  // Steps 1–3 see the scan low-pass filtered, if asked (FitOptions::scan_smoothing_iterations).
+  TaubinOptions taubin;
+  taubin.iterations = options_.scan_smoothing_iterations;
+  const Mesh filtered = taubin.iterations > 0 ? taubin_smooth(scan, taubin) : Mesh{};
+  const Mesh& input = taubin.iterations > 0 ? filtered : scan;
+  const ScanIndex tree(input, options_.scan_normal_radius);
 
   // Step 1 (paper §5.1): landmarks, given or predicted from the previous frame's.
   auto t0 = Clock::now();
@@ -119,7 +125,7 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
         before->index == index - 2)
       centre = 2 * centre - reference(*before);
     const LandmarkPredictionResult p =
-        predict_landmarks(model_.landmark_model, scan, centre, options_.prediction);
+        predict_landmarks(model_.landmark_model, input, centre, options_.prediction);
     f.landmarks = p.landmarks;
   }
   f.seconds.landmarks = since(t0);
@@ -234,9 +240,8 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
       for (size_t k = 0; k < fitted.size(); ++k)
         unposed[k] = scale_of(unskinned(fitted[k], k)) * posture(k).scale;
     }
-    const std::vector<double>& s = options_.scale_source == ScaleSource::kUnposedFrames
-                                       ? unposed
-                                       : r.frame_scales;
+    const std::vector<double>& s =
+        options_.scale_source == ScaleSource::kUnposedFrames ? unposed : r.frame_scales;
     double sum = 0, wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
       sum += weight(k) * s[k];

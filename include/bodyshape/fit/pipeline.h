@@ -133,6 +133,14 @@ struct FitOptions {
   /// noise (docs/RESULTS.md, session 5): 1.5 cm takes the body's error to the truth from 15.2
   /// to 14.4 mm, but from 9.5 to 9.7 mm on the clean scans, so it is off by default.
   double scan_normal_radius = 0;
+  /// Taubin λ|μ pairs (mesh/smoothing.h) applied to every scan before steps 1–3; 0 = the raw
+  /// scan (the paper). Noise on the scan's vertices reaches every step: the landmarks snap to
+  /// noisy vertices, the nearest neighbours and normals of E_nn and E_shape scatter. Measured
+  /// on `bench fit`'s squat (docs/RESULTS.md, session 5), the body's error to the truth: with
+  /// 4.5 mm Gaussian noise 15.2 mm raw, 10.4 mm with 5 pairs, 10.0 mm with 15; on the clean
+  /// scans 9.5 mm raw, 9.9 mm with 5 pairs. The filter is on by default because real scans are
+  /// noisy and the cost on clean ones is small.
+  int scan_smoothing_iterations = 5;
 };
 
 /// Wall seconds of each step for one frame.
