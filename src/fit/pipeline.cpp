@@ -100,6 +100,8 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   f.index = index;
   const std::string source = "frame " + std::to_string(index);
   // Steps 1–3 see the scan low-pass filtered, if asked (FitOptions::scan_smoothing_iterations).
+  // Preparing the scan (filter, k-d tree) counts to step 1's time.
+  auto t0 = Clock::now();
   TaubinOptions taubin;
   taubin.iterations = options_.scan_smoothing_iterations;
   const Mesh filtered = taubin.iterations > 0 ? taubin_smooth(scan, taubin) : Mesh{};
@@ -107,7 +109,6 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   const ScanIndex tree(input, options_.scan_normal_radius);
 
   // Step 1 (paper §5.1): landmarks, given or predicted from the previous frame's.
-  auto t0 = Clock::now();
   const bool track_by_posture =
       !given && previous && options_.tracking == LandmarkTracking::kPreviousPosture;
   if (given) {

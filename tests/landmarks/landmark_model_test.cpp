@@ -114,6 +114,17 @@ SphereCase sphere_case(const LandmarkPredictionOptions& po) {
   return c;
 }
 
+// Prediction options with the given potential weights, label count and no subdivision.
+LandmarkPredictionOptions prediction_options(double node, double edge, double sigma, int labels) {
+  LandmarkPredictionOptions po;
+  po.node_weight = node;
+  po.edge_weight = edge;
+  po.motion_sigma = sigma;
+  po.labels = labels;
+  po.descriptor_max_edge = 0;
+  return po;
+}
+
 // The `labels` vertices nearest to p, nearest first (the label set of §5.1, brute force).
 std::vector<int> nearest_vertices(const Mesh& m, const Eigen::RowVector3d& p, int labels) {
   std::vector<std::pair<double, int>> d;
@@ -127,13 +138,8 @@ std::vector<int> nearest_vertices(const Mesh& m, const Eigen::RowVector3d& p, in
 TEST(LandmarkPrediction, MaxProductIsTheExactJointMaximum) {
   // Paper §5.1: exact max-product on the tree. With 3 labels per landmark the 3^14 joint
   // labellings are enumerated; the prediction must be the best one, with its log potential.
-  LandmarkPredictionOptions po;
-  po.labels = 3;
+  LandmarkPredictionOptions po = prediction_options(1, 1, 0.02, 3);  // all three terms
   po.canonical_landmarks = 30;
-  po.descriptor_max_edge = 0;
-  po.node_weight = 1;
-  po.edge_weight = 1;
-  po.motion_sigma = 0.02;  // all three terms of the potential
   const SphereCase c = sphere_case(po);
   const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
 
@@ -197,11 +203,7 @@ TEST(LandmarkPrediction, MaxProductIsTheExactJointMaximum) {
 TEST(LandmarkPrediction, MotionPriorAloneSnapsToTheNearestVertex) {
   // With both potentials weighted 0, only the motion prior is left: every landmark goes to the
   // vertex nearest to the point it is predicted from (brute force), whatever the sigma.
-  LandmarkPredictionOptions po;
-  po.node_weight = 0;
-  po.edge_weight = 0;
-  po.motion_sigma = 0.05;
-  po.labels = 50;
+  LandmarkPredictionOptions po = prediction_options(0, 0, 0.05, 50);
   SphereCase c = sphere_case(po);
   std::mt19937_64 rng(9);
   std::normal_distribution<double> n(0, 0.01);
@@ -219,12 +221,7 @@ TEST(LandmarkPrediction, MotionPriorAloneSnapsToTheNearestVertex) {
 TEST(LandmarkPrediction, NodePotentialsAloneTakeEachLabelSetsBest) {
   // Edges weighted 0 and no prior: the landmarks are independent, each the label of highest
   // node potential (brute force over its label set).
-  LandmarkPredictionOptions po;
-  po.node_weight = 1;
-  po.edge_weight = 0;
-  po.motion_sigma = 0;
-  po.labels = 40;
-  po.descriptor_max_edge = 0;
+  const LandmarkPredictionOptions po = prediction_options(1, 0, 0, 40);
   const SphereCase c = sphere_case(po);
   const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
   const FastMarching fm(c.mesh.V, c.mesh.F);

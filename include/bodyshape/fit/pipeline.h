@@ -143,7 +143,8 @@ struct FitOptions {
   int scan_smoothing_iterations = 5;
 };
 
-/// Wall seconds of each step for one frame.
+/// Wall seconds of each step for one frame (landmarks includes preparing the scan: its filter
+/// and k-d tree).
 struct StageSeconds {
   double landmarks = 0, posture = 0, shape = 0, restriction = 0;
   double total() const { return landmarks + posture + shape + restriction; }
