@@ -112,10 +112,7 @@ void BM_LandmarkPredict(benchmark::State& state) {
   LandmarkPredictionOptions o;
   o.canonical_landmarks = static_cast<int>(state.range(1));
   const bool paper = state.range(2) == 1;
-  if (paper) {  // the paper's potentials (§5.1), no motion prior
-    o.node_weight = o.edge_weight = 1;
-    o.motion_sigma = 0;
-  }
+  if (paper) o.use_paper_potentials();
   LandmarkPredictionResult r;
   double desc = 0, canon = 0, infer = 0;
   for (auto _ : state) {

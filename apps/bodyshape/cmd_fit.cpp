@@ -176,10 +176,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     fo.prediction = a->prediction;
     fo.scan_normal_radius = a->scan_normal_radius;
     fo.scan_smoothing_iterations = a->scan_smoothing;
-    if (a->paper_potentials) {
-      fo.prediction.node_weight = fo.prediction.edge_weight = 1;
-      fo.prediction.motion_sigma = 0;
-    }
+    if (a->paper_potentials) fo.prediction.use_paper_potentials();
     fo.scale_source = parse_scale_source(a->scale_from);
     fo.restriction_anchor_weight = a->anchor;
     fo.standard_body_start = a->standard_from == "template" ? StandardBodyStart::kTemplate

@@ -322,8 +322,7 @@ TEST(LandmarkModel, TrueLandmarksRankHighOnHeldOutSubjects) {
       LandmarkPredictionOptions po;
       po.canonical_landmarks = 150;
       po.descriptor_max_edge = o.descriptor_max_edge;
-      po.node_weight = po.edge_weight = 1;  // the paper's potentials, no motion prior
-      po.motion_sigma = 0;
+      po.use_paper_potentials();
       const LandmarkPredictionResult r = predict_landmarks(model, m, prev, po);
       const double err = (r.landmarks - truth).rowwise().norm().mean();
       sum += err;

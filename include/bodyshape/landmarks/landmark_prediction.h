@@ -40,6 +40,12 @@ struct LandmarkPredictionOptions {
   double node_weight = 0;
   double edge_weight = 0.3;
   double motion_sigma = 0.01;  ///< metres; 0 = no motion prior
+
+  /// Sets the paper's potentials (§5.1): node_weight = edge_weight = 1, no motion prior.
+  void use_paper_potentials() {
+    node_weight = edge_weight = 1;
+    motion_sigma = 0;
+  }
 };
 
 struct LandmarkPredictionResult {
