@@ -138,7 +138,6 @@ std::string EvalResult::summary() const {
 
 void apply_quick_caps(FitOptions& ours, SscapeScansOptions& sscape) {
   ours.shape.max_icp_iterations_per_stage = std::min(ours.shape.max_icp_iterations_per_stage, 2);
-  ours.shape.max_solver_iterations = std::min(ours.shape.max_solver_iterations, 30);
   ours.restriction_iterations = std::min(ours.restriction_iterations, 100);
   sscape.fit.max_alternations = std::min(sscape.fit.max_alternations, 8);
 }

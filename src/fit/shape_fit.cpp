@@ -180,14 +180,19 @@ InnerResult solve_lbfgs(const Vertices& V, const ShapeNeighbourhoods& D,
     return e;
   };
   LBFGSpp::LBFGSParam<double> param;
-  param.m = 10;
+  // History 5, not 10: LBFGS++'s two-loop recursion is serial vector work over all 7 #V
+  // parameters, a third of an iteration at 10 (perf, full resolution); with the short solves
+  // of an ICP step (max_solver_iterations) 5 pairs lose nothing (docs/RESULTS.md, session 6).
+  param.m = 5;
   param.epsilon = 1e-10;
   param.epsilon_rel = 1e-7;
   param.past = 1;
   param.delta = tolerance;
   param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
   param.max_linesearch = 30;
-  LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
+  // Backtracking strong Wolfe, as in reconstruct_from_coordinates (see there why not LBFGS++'s
+  // Nocedal–Wright search).
+  LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
   int failures = 0;
   while (res.iterations < max_iterations) {
     param.max_iterations = max_iterations - res.iterations;
@@ -394,7 +399,7 @@ void validate(const Vertices& V, const Faces& F, const ShapeFitOptions& o) {
   non_negative(o.stage_tolerance, "stage_tolerance");
   if (!(o.smooth_weight_factor > 0 && o.smooth_weight_factor < 1))
     throw InvalidInput("shape fit: option smooth_weight_factor must be in (0, 1)");
-  if (o.max_icp_iterations_per_stage < 1 || o.max_solver_iterations < 1)
+  if (o.max_icp_iterations_per_stage < 1 || o.max_solver_iterations < 1 || o.max_lm_iterations < 1)
     throw InvalidInput("shape fit: iteration limits must be at least 1");
 }
 
@@ -624,7 +629,7 @@ ShapeFitResult fit_shape(const Vertices& posed_template, const Faces& F, const S
         inner = solve_lbfgs(V, D, c, w, x, options.max_solver_iterations, tol);
       } else {
         GaussNewton gn(V, D, c, w);
-        inner = gn.solve(x, options.max_solver_iterations, tol);
+        inner = gn.solve(x, options.max_lm_iterations, tol);
       }
       normalise_axes(x);
       const double after = shape_energy(V, D, c, w, x).total();

@@ -247,8 +247,8 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   check_inputs(start, topo, omega, "reconstruct_from_coordinates");
   if (opt.max_iterations < 0 || opt.history < 1 || opt.gradient_tolerance < 0 ||
       opt.energy_tolerance < 0 || opt.max_fixed_frame_iterations < 0 ||
-      opt.fixed_frame_tolerance < 0 || !(opt.proximal_weight > 0) ||
-      !(opt.anchor_weight >= 0) || (opt.anchor && opt.anchor->cols() != start.rows()))
+      opt.fixed_frame_tolerance < 0 || !(opt.proximal_weight > 0) || !(opt.anchor_weight >= 0) ||
+      (opt.anchor && opt.anchor->cols() != start.rows()))
     throw InvalidInput(
         "reconstruct_from_coordinates: options out of range (iterations >= 0, history >= 1, "
         "tolerances >= 0, proximal_weight > 0, anchor_weight >= 0, anchor columns = vertices)");
@@ -297,7 +297,14 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     param.delta = opt.energy_tolerance;
     param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
     param.max_linesearch = 40;
-    LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
+    // The backtracking strong-Wolfe search, not LBFGS++'s Nocedal–Wright one: in LBFGS++ 0.1.0
+    // the latter returns at max_linesearch with x at its last (worse) trial point instead of
+    // throwing, and L-BFGS goes on from there. Where E_human is nearly discontinuous (a vertex
+    // normal close to zero flips its frame), that spent ~30 evaluations per iteration for no
+    // decrease: 8584 evaluations for 300 iterations on a full-resolution frame, against 356
+    // here, and a lower energy (docs/RESULTS.md, session 6). Backtracking throws, and the
+    // restart below takes over.
+    LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
     // L-BFGS in chunks of kChunk iterations, each restarted from the best point so far. LBFGS++
     // has no callback, so this is how the iterations are counted and how a failed line search
     // (E_human is not convex: on a rough start a quasi-Newton direction can fail to descend)

@@ -105,10 +105,10 @@ struct EvalResult {
   std::string summary() const;
 };
 
-/// The caps --quick puts on the fits: E_shape at most 2 ICP steps per ω_smooth stage and 30
-/// solver iterations per step (instead of 10 and 100), E_human 100 iterations (instead of 300),
-/// S-SCAPE 8 alternations (instead of 20). Measured on the quick E1 (shared machine): about 3×
-/// faster fits.
+/// The caps --quick puts on the fits: E_shape at most 2 ICP steps per ω_smooth stage (instead
+/// of 10), E_human 100 iterations (instead of 300), S-SCAPE 8 alternations (instead of 20).
+/// Measured on the quick E1 (shared machine, session 3, when it also capped the solver
+/// iterations per ICP step at 30 of then 100): about 3× faster fits.
 void apply_quick_caps(FitOptions& ours, SscapeScansOptions& sscape);
 
 /// The four experiments. Each writes into options.out and returns what it wrote. InvalidInput

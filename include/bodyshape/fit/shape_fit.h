@@ -40,8 +40,13 @@ struct ShapeFitOptions {
   double stage_tolerance = 1e-3;
   /// ICP steps (nearest neighbours re-found) per stage at most.
   int max_icp_iterations_per_stage = 10;
-  /// Solver iterations per ICP step at most (the correspondences change after each step anyway).
-  int max_solver_iterations = 100;
+  /// L-BFGS iterations per ICP step at most. The correspondences change after each step anyway:
+  /// at full resolution 100 cost 3.3× the time of 20 for the same error of T_i to the truth
+  /// (6.94 against 6.97 mm; docs/RESULTS.md, session 6).
+  int max_solver_iterations = 20;
+  /// Levenberg–Marquardt steps per ICP step at most (solver kLevenbergMarquardt; each is one
+  /// preconditioned conjugate-gradient solve, worth many L-BFGS iterations).
+  int max_lm_iterations = 100;
   /// Data and clothing terms only where the angle between the deformed template's outer vertex
   /// normal and the nearest neighbour's scan normal is at most this (radians; paper: 90°).
   double max_normal_angle = 1.5707963267948966;

@@ -15,8 +15,10 @@ struct LandmarkPredictionOptions {
   /// fast march per source, about half of a prediction at 300; fewer sources are proportionally
   /// cheaper. Measured (LandmarkModel.TrueLandmarksRankHighOnHeldOutSubjects, model trained with
   /// 150, 1605-vertex proxy squat): mean tracking error 14.4 / 13.3 / 13.1 / 13.1 / 14.0 mm with
-  /// 300 / 150 / 100 / 50 / 25 sources at prediction.
-  int canonical_landmarks = 100;
+  /// 300 / 150 / 100 / 50 / 25 sources at prediction. With the default potentials below, on
+  /// `bench fit`'s 31-frame squat: 14.9 / 14.7 / 14.9 mm and 1.60 / 1.11 / 0.74 s per frame
+  /// with 100 / 50 / 25 (docs/RESULTS.md, session 6).
+  int canonical_landmarks = 50;
   std::uint64_t seed = 0;
   /// Frames whose mean edge is longer (metres) are Loop-subdivided for the node descriptors, as
   /// the training meshes are (LandmarkModelOptions::descriptor_max_edge; 0 = never).
