@@ -28,7 +28,6 @@ find_package(CURL REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(embree 3 REQUIRED)
-find_package(Ceres 2 REQUIRED)
 # OpenVDB 10 (sparse TSDF volume and mesh extraction of the virtual scanner): Debian ships only a
 # Find module, not a config file.
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
@@ -55,7 +54,7 @@ add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generate
 target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-  Threads::Threads nanoflann::nanoflann Ceres::ceres PRIVATE CURL::libcurl OpenSSL::Crypto embree
+  Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree
   OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY})
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 target_compile_definitions(bodyshape PUBLIC

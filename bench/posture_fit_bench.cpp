@@ -1,9 +1,8 @@
 // Posture fitting (paper §5.2) on the MakeHuman body at full template resolution (13380
 // vertices): E_lnd, one fixed-correspondence solve over all vertices, and E_nn (ICP) against a
-// posed copy of the body, each for every solver on the same problem (argument: 0 = Ceres LM,
-// 1 = L-BFGS, the paper's solver, 2 = LM on accumulated normal equations), plus the
-// nearest-neighbour step of E_nn alone and the
-// normal equations of one solver iteration.
+// posed copy of the body, each for both solvers on the same problem (argument: 0 = L-BFGS, the
+// paper's solver, 1 = LM on accumulated normal equations), plus the nearest-neighbour step of
+// E_nn alone and the normal equations of one solver iteration.
 //
 // Wall time (UseRealTime) and process CPU time over all threads (MeasureProcessCPUTime) are
 // reported; counters give iterations and, for E_nn, the per-stage split.
@@ -18,9 +17,7 @@ namespace bodyshape {
 namespace {
 
 SolverKind solver_of(int64_t arg) {
-  return arg == 0   ? SolverKind::kLevenbergMarquardt
-         : arg == 1 ? SolverKind::kLbfgs
-                    : SolverKind::kNormalEquationsLm;
+  return arg == 0 ? SolverKind::kLbfgs : SolverKind::kNormalEquationsLm;
 }
 
 void BM_PostureToPoints(benchmark::State& state) {
@@ -40,7 +37,7 @@ void BM_PostureToPoints(benchmark::State& state) {
   state.SetLabel(to_string(o.solver));
 }
 BENCHMARK(BM_PostureToPoints)
-    ->DenseRange(0, 2)
+    ->DenseRange(0, 1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MeasureProcessCPUTime();
@@ -64,7 +61,7 @@ struct ScanSetup {
   Mesh scan;
   std::unique_ptr<ScanIndex> index;
   LandmarkPositions landmarks;
-  Posture init;  ///< E_lnd result (Ceres LM), the start of E_nn for every solver
+  Posture init;  ///< E_lnd result, the start of E_nn for both solvers
 };
 
 const ScanSetup& scan_setup() {
@@ -97,7 +94,7 @@ void BM_PostureToLandmarks(benchmark::State& state) {
   state.SetLabel(to_string(o.solver));
 }
 BENCHMARK(BM_PostureToLandmarks)
-    ->DenseRange(0, 2)
+    ->DenseRange(0, 1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MeasureProcessCPUTime();
@@ -125,7 +122,7 @@ void BM_PostureToScan(benchmark::State& state) {
   state.SetLabel(to_string(o.solver));
 }
 BENCHMARK(BM_PostureToScan)
-    ->DenseRange(0, 2)
+    ->DenseRange(0, 1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MeasureProcessCPUTime();

@@ -1,7 +1,7 @@
 // Shape fitting (paper §5.3) at full template resolution: the MakeHuman base body (13380
 // vertices) fitted to a different subject in the same posture (MakeHuman apple-shape and
 // stomach targets), scanned by the synthetic scanner (TSDF voxel 8 mm, tens of thousands of
-// vertices, different sampling from the template) – for both solvers.
+// vertices, different sampling from the template).
 #include <benchmark/benchmark.h>
 
 #include "../tests/fit/fit_fixtures.h"
@@ -42,7 +42,6 @@ void BM_ShapeFit(benchmark::State& state) {
   const Setup& s = setup();
   const ScanIndex index(s.scan);
   ShapeFitOptions o;
-  o.solver = state.range(0) ? SolverKind::kLbfgs : SolverKind::kLevenbergMarquardt;
   ShapeFitResult r;
   for (auto _ : state) r = fit_shape(t.V, t.F, index, o);
   state.counters["stages"] = double(r.stages.size());
@@ -54,9 +53,8 @@ void BM_ShapeFit(benchmark::State& state) {
   state.counters["p95_mm"] = 1000 * r.p95_distance;
   state.counters["truth_mm"] = 1000 * (r.V - s.subject.V).rowwise().norm().mean();
   state.counters["start_truth_mm"] = 1000 * (t.V - s.subject.V).rowwise().norm().mean();
-  state.SetLabel(to_string(o.solver));
 }
-BENCHMARK(BM_ShapeFit)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_ShapeFit)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace bodyshape

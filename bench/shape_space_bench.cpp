@@ -98,29 +98,21 @@ void BM_Project(benchmark::State& state) {
 BENCHMARK(BM_Project)->Unit(benchmark::kMillisecond);
 
 /// E_human reconstruction: start from one variant, target coordinates of another (a 13 380
-/// vertex restriction step). Args: method (0 quasi-Newton = paper, 1 fixed-frame, 2 fixed-frame
-/// then quasi-Newton), first neighbour (0 smallest index, 1 longest template edge).
+/// vertex restriction step) by the paper's quasi-Newton method. Arg: first neighbour (0 smallest
+/// index, 1 longest template edge).
 void BM_Reconstruct(benchmark::State& state) {
-  const LaplaceTopology& topo = topology(state.range(1) != 0);
+  const LaplaceTopology& topo = topology(state.range(0) != 0);
   const Vertices omega = laplace_coordinates(variant(1), topo);
   const Vertices start = variant(2);
-  ReconstructionOptions o;
-  o.method = static_cast<ReconstructionMethod>(state.range(0));
   ReconstructionResult r;
-  for (auto _ : state) r = reconstruct_from_coordinates(start, topo, omega, o);
-  const Eigen::RowVector3d c = r.V.colwise().mean();
+  for (auto _ : state) r = reconstruct_from_coordinates(start, topo, omega);
   state.counters["E0"] = r.initial_energy;
   state.counters["E"] = r.final_energy;
   state.counters["lbfgs_it"] = r.iterations;
-  state.counters["ff_it"] = r.fixed_frame_iterations;
   state.counters["status"] = static_cast<double>(r.status);
-  (void)c;
   state.SetLabel(r.message);
 }
-BENCHMARK(BM_Reconstruct)
-    ->ArgsProduct({{0, 1, 2}, {0, 1}})
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
+BENCHMARK(BM_Reconstruct)->DenseRange(0, 1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace bodyshape

@@ -134,7 +134,8 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
     std::vector<Mesh> scans;
     for (const fs::path& p : set.scans) scans.push_back(read_mesh(p));
 
-    const Fitter fitter(model, FitOptions{});
+    const FitOptions fit_options;
+    const Fitter fitter(model, fit_options);
     Progress bar("fit", a->frames);
     FitCallbacks cb;
     cb.finished = [&](const FrameFit& f, bool) { bar.update(f.index + 1); };

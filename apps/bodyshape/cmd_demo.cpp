@@ -129,7 +129,8 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     // 5. The fit (paper §5): landmarks given on the first frame only, tracked on the others.
     std::vector<Mesh> scans;
     for (const auto& f : set.scans) scans.push_back(read_mesh(f));
-    const Fitter fitter(tr.model, FitOptions{});
+    const FitOptions fit_options;
+    const Fitter fitter(tr.model, fit_options);
     Progress fbar("fit", a->frames);
     FitCallbacks cb;
     cb.finished = [&](const FrameFit& f, bool) { fbar.update(f.index + 1); };

@@ -24,8 +24,9 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "eval",
       "The paper's evaluation (E1 minimal clothing, E2 dressed static scans, E3 noisy squat, "
-      "E4 dressed motion): both methods, metrics.json, CSV tables, SVG/PNG plots");
-  cmd->add_option("experiment", a->experiment, "E1, E2, E3 or E4")->required();
+      "E4 dressed motion) and the error budget (the truth in place of one step at a time): both "
+      "methods, metrics.json, CSV tables, SVG/PNG plots");
+  cmd->add_option("experiment", a->experiment, "E1, E2, E3, E4 or budget")->required();
   cmd->add_option("--out,-o", a->out, "Output folder")->required();
   cmd->add_flag("--quick", a->quick,
                 "Reduced version (few subjects and frames, coarse scans; minutes)");
@@ -41,10 +42,12 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
   cmd->add_option("--database-postures", a->sizes.database_postures,
                   "Override: postures per database subject")
       ->check(CLI::Range(1, 100));
-  cmd->add_option("--subjects", a->sizes.test_subjects, "Override: held-out subjects (E2)")
+  cmd->add_option("--subjects", a->sizes.test_subjects,
+                  "Override: held-out subjects (E2; budget: per population)")
       ->check(CLI::Range(1, 100));
   cmd->add_option("--postures", a->sizes.test_postures,
-                  "Override: postures per test subject (E1: meshes per subject; E2: scans)")
+                  "Override: postures per test subject (E1: meshes per subject; E2, budget: "
+                  "scans)")
       ->check(CLI::Range(1, 20));
   cmd->add_option("--frames", a->sizes.frames, "Override: frames per sequence (E3, E4)")
       ->check(CLI::Range(2, 1000));
@@ -56,7 +59,8 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
       "Sizes (full / --quick): training database 20 subjects x 4 postures / 8 x 2; E1 fits\n"
       "every mesh / the standard one of the held-out half; E2 4 subjects x 5 postures at 5 mm /\n"
       "1 x 2 at 20 mm; E3 31 frames at 10 mm / 3 at 20 mm; E4 3 motions x 15 frames at 10 mm /\n"
-      "3 x 2 at 20 mm. --quick also caps the fits' iterations (docs/EVAL.md). Seeds are fixed\n"
+      "3 x 2 at 20 mm; budget 4 populations x 10 subjects x 5 postures at 5 mm / 2 x 1 x 2 at\n"
+      "20 mm. --quick also caps the fits' iterations (docs/EVAL.md). Seeds are fixed\n"
       "(metrics.json records them).");
   cmd->callback([a] {
     const Experiment e = parse_experiment(a->experiment);

@@ -3,6 +3,7 @@
 // DIR/body_standard.ply, DIR/frames/NNN.ply and DIR/motion.bvh (docs/FIT.md). Each finished frame
 // is saved under DIR/state/ so that an interrupted run continues with --resume. --method sscape
 // fits the S-SCAPE baseline (DESIGN §7) to the same inputs and writes the same files.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/fit_io.h"
 #include "bodyshape/fit/pipeline.h"
+#include "bodyshape/fit/quality.h"
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
@@ -43,23 +45,26 @@ std::vector<double> parse_weights(const std::string& text) {
       throw InvalidInput("--weights: '" + item + "' is not a non-negative number");
     w.push_back(v);
   }
+  if (std::all_of(w.begin(), w.end(), [](double x) { return x == 0; }))
+    throw InvalidInput("--weights: all weights are zero; give at least one frame a weight > 0");
   return w;
 }
 
 const CommandRegistrar kFit(300, [](CLI::App& app) {
   struct Args {
-    std::string model, landmarks, out, mode = "sequence", weights, tracking = "markov",
-                                       method = "ours", track_from = "fit", scale_from = "unposed",
-                                       standard_from = "frames";
+    std::string model, landmarks, out, mode = "sequence", weights, method = "ours",
+                                       preset = "default";
     std::vector<std::string> frames;
-    bool resume = false, no_shape = false, no_extrapolation = false;
-    double snap = 0.05, anchor = FitOptions{}.restriction_anchor_weight;
-    LandmarkPredictionOptions prediction;
-    bool paper_potentials = false;
-    double scan_normal_radius = 0;
-    int scan_smoothing = FitOptions{}.scan_smoothing_iterations;
+    bool resume = false, no_shape = false;
+    double snap = 0;
+    int scan_smoothing = 0;
   };
   auto a = std::make_shared<Args>();
+  {
+    const FitOptions defaults;
+    a->snap = defaults.snap.max_distance;
+    a->scan_smoothing = defaults.scan_smoothing_iterations;
+  }
   auto* cmd = app.add_subcommand(
       "fit", "Estimate the body shape and posture of a dressed person from scans (paper §5)");
   cmd->add_option("--model,-m", a->model,
@@ -69,12 +74,13 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
   cmd->add_option("--method", a->method,
                   "ours: the paper's method; sscape: the S-SCAPE baseline (DESIGN §7; joint fit "
                   "of all frames, sequence landmarks tracked by the previous frame's posture; "
-                  "--weights, --tracking, --no-shape and --resume do not apply)")
+                  "--preset, --weights, --no-shape and --resume do not apply)")
       ->capture_default_str()
       ->check(CLI::IsMember({"ours", "sscape"}));
   cmd->add_option("--landmarks,-l", a->landmarks,
                   "Landmark file (docs/LANDMARKS.md): the 14 landmarks of the first frame "
-                  "(sequence) or of every scan (postures)")
+                  "(sequence) or of every scan (postures); a set with left and right swapped "
+                  "is refused")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--out,-o", a->out, "Output folder")->required();
@@ -83,80 +89,33 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "person")
       ->capture_default_str()
       ->check(CLI::IsMember({"sequence", "postures"}));
+  cmd->add_option("--preset", a->preset,
+                  "default: the method with its measured improvements (docs/FIT.md); paper: the "
+                  "paper's algorithm as published, for comparison")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"default", "paper"}));
   cmd->add_option("--weights", a->weights,
                   "Confidence weights of the frames for the shape estimate (paper §5.4), comma "
-                  "separated, one per frame (default: all equal)");
-  cmd->add_option("--tracking", a->tracking,
-                  "Landmarks of frames 2..n (sequence mode): markov = predicted by the landmark "
-                  "Markov network (paper §5.1); posture = not predicted, E_nn from the previous "
-                  "frame's posture")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"markov", "posture"}));
-  cmd->add_option("--track-from", a->track_from,
-                  "Centre of frame i's landmark label sets (markov tracking): fit = frame i-1's "
-                  "fitted landmarks; prediction = its predicted ones (paper §5.1)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"fit", "prediction"}));
-  cmd->add_flag("--no-extrapolation", a->no_extrapolation,
-                "Centre frame i's label sets on frame i-1's landmarks (the paper) instead of a "
-                "constant-velocity extrapolation of frames i-2, i-1");
-  cmd->add_option("--node-potential", a->prediction.node_weight,
-                  "Weight of the descriptor node potentials in the landmark prediction (markov "
-                  "tracking; 1 = the paper, 0 = not computed)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--edge-potential", a->prediction.edge_weight,
-                  "Weight of the canonical-form edge potentials in the landmark prediction (1 = "
-                  "the paper, 0 = not computed)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--motion-prior", a->prediction.motion_sigma,
-                  "Standard deviation (m) of the Gaussian motion prior on each predicted "
-                  "landmark around its label set's centre (0 = none, the paper)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_flag("--paper-potentials", a->paper_potentials,
-                "The paper's landmark prediction potentials: --node-potential 1 "
-                "--edge-potential 1 --motion-prior 0 (overrides those three)");
-  cmd->add_option("--scan-normal-radius", a->scan_normal_radius,
-                  "Average the scan normals over this radius (m) before steps 2-3, for noisy "
-                  "scans (0 = the scan's own normals)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+                  "separated, one per frame, >= 0, not all 0 (default: all equal)");
   cmd->add_option("--scan-smoothing", a->scan_smoothing,
                   "Taubin smoothing steps (lambda|mu pairs) applied to every scan before steps "
-                  "1-3, against scanner noise (0 = the raw scans, the paper)")
+                  "1-3, against scanner noise; 0 = the raw scans")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--scale-from", a->scale_from,
-                  "Scale s of the estimated body (step 4): unposed = the fitted frames un-skinned "
-                  "to the standard posture; posed = the frames as fitted; shape-space = "
-                  "reconstructed from the shape-space point (the paper)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"unposed", "posed", "shape-space"}));
-  cmd->add_option("--standard-body-from", a->standard_from,
-                  "Start of the standard-posture body (step 4): frames = the restricted frame "
-                  "bodies un-skinned to the standard posture; template = the model's template "
-                  "(deformed to the shape estimate to convergence)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"frames", "template"}));
-  cmd->add_option("--restriction-anchor", a->anchor,
-                  "Weight of the skeleton anchor in the restriction's E_human (step 4): the "
-                  "joints of each fitted frame are held while its shape is restricted; 0 = the "
-                  "paper's E_human alone")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 100));
   cmd->add_flag("--resume", a->resume,
                 "Continue an interrupted run in --out from its last finished frame");
   cmd->add_flag("--no-shape", a->no_shape,
-                "Skip the shape fitting step (ablation: restriction from the posed template)");
+                "Posture-only tracking: skip the shape fitting step (step 3); the restriction "
+                "starts from the posed template");
   cmd->add_option("--max-landmark-distance", a->snap,
-                  "Given landmarks farther than this from the scan are an error (metres)")
-      ->capture_default_str();
+                  "Given landmarks farther than this from the scan are an error (metres, "
+                  "0.001 to 1)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1.0));
   cmd->add_option("frames", a->frames, "Scans (PLY/OBJ), in order")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->callback([a] {
+  cmd->callback([a, cmd] {
     const bool quiet = global_flags().quiet;
     const fs::path out = a->out;
     const fs::path state = out / "state";
@@ -165,27 +124,19 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
       throw InvalidInput(
           "fit: --resume is not supported with --method sscape (its frames are "
           "fitted jointly, there is no per-frame state to resume from)");
-    if (sscape && (!a->weights.empty() || a->no_shape))
-      throw InvalidInput("fit: --weights and --no-shape apply to --method ours only");
-    FitOptions fo;
+    if (sscape && (!a->weights.empty() || a->no_shape || a->preset != "default"))
+      throw InvalidInput("fit: --preset, --weights and --no-shape apply to --method ours only");
+    FitOptions fo = FitOptions::preset(a->preset);
     fo.mode = parse_fit_mode(a->mode);
     fo.fit_shape = !a->no_shape;
-    fo.tracking = parse_landmark_tracking(a->tracking);
-    fo.track_from_fit = a->track_from == "fit";
-    fo.extrapolate_motion = !a->no_extrapolation;
-    fo.prediction = a->prediction;
-    fo.scan_normal_radius = a->scan_normal_radius;
-    fo.scan_smoothing_iterations = a->scan_smoothing;
-    if (a->paper_potentials) fo.prediction.use_paper_potentials();
-    fo.scale_source = parse_scale_source(a->scale_from);
-    fo.restriction_anchor_weight = a->anchor;
-    fo.standard_body_start = a->standard_from == "template" ? StandardBodyStart::kTemplate
-                                                            : StandardBodyStart::kUnposedFrames;
+    fo.snap.max_distance = a->snap;
+    if (cmd->count("--scan-smoothing") > 0) fo.scan_smoothing_iterations = a->scan_smoothing;
     if (!a->weights.empty()) fo.restriction.confidence = parse_weights(a->weights);
     const int n = static_cast<int>(a->frames.size());
     if (!fo.restriction.confidence.empty() && int(fo.restriction.confidence.size()) != n)
       throw InvalidInput("--weights: " + std::to_string(fo.restriction.confidence.size()) +
                          " weights for " + std::to_string(n) + " frames");
+    fo.validate();
 
     // Inputs first, all of them, so a bad file stops the run before hours of fitting.
     std::vector<LandmarkPositions> given = read_landmarks(a->landmarks);
@@ -212,11 +163,21 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
       }
     }
 
+    // Left and right swapped in the landmark file would fit a body turned about (docs/FIT.md).
+    for (size_t i = 0; i < given.size() && i < scans.size(); ++i) {
+      if (fo.mode == FitMode::kSequence && i > 0) break;
+      if (landmarks_mirrored(given[i], ScanIndex(scans[i])))
+        throw IOError(a->landmarks,
+                      "the landmarks of scan " + std::to_string(i) + " (" + a->frames[i] +
+                          ") look mirrored: left and right are swapped (acromion, elbow, wrist, "
+                          "knee, ankle); swap each _l/_r pair");
+    }
+
     if (sscape) {
       const SscapeModelFile model = read_sscape_model(a->model);
       SscapeScansOptions so;
       so.mode = fo.mode;
-      so.snap.max_distance = a->snap;
+      so.snap = fo.snap;
       // One bar per stage (tracking a sequence's landmarks, then the joint fit).
       std::string stage_shown;
       std::unique_ptr<Progress> bar;
@@ -275,11 +236,14 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     bar.finish();
     const ShapeEstimate& est = run.shape;
 
+    const FitQuality quality = assess_fit(fitter, run, scans);
     FitOutputInfo info;
     info.mode = fo.mode;
     info.model = a->model;
     info.scans = a->frames;
+    info.quality = quality_json(quality);
     write_fit_result(out, run, F, info);
+    for (const std::string& w : quality.warnings()) std::cerr << "fit: warning: " << w << "\n";
     const int failed = run.failed;
     const Measurements& m = est.measurements;
     std::cout << "fit: " << n - failed << " of " << n << " frames fitted"

@@ -1,5 +1,5 @@
 // `bodyshape report DIR`: one self-contained HTML page of an evaluation or a fit folder
-// (issue 6, item 4; docs/REPORT.md).
+// (docs/REPORT.md).
 #include <iostream>
 #include <memory>
 

@@ -1,5 +1,5 @@
-// `bodyshape synth ...`: generated data with ground truth — training databases (and, later,
-// dressed scans and motion sequences).
+// `bodyshape synth ...`: generated data with ground truth — training databases, dressed scans
+// and motion sequences.
 #include <iostream>
 
 #include "bodyshape/io/assets.h"

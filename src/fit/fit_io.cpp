@@ -174,28 +174,28 @@ void write_fit_result(const fs::path& out, const FitRun& run, const Faces& F,
   for (int k = 0; k < kNumJoints; ++k)
     joints[std::string(kJointNames[size_t(k)])] = {
         est.skeleton.joints(k, 0), est.skeleton.joints(k, 1), est.skeleton.joints(k, 2)};
-  const json result = {
-      {"format", "bodyshape-fit"},
-      {"method", info.method},
-      {"version", 1},
-      {"units", "m"},
-      {"mode", to_string(info.mode)},
-      {"model", info.model.string()},
-      {"shape",
-       {{"coefficients", std::vector<double>(est.z.data(), est.z.data() + est.z.size())},
-        {"mean_before_bound",
-         std::vector<double>(est.mean.data(), est.mean.data() + est.mean.size())},
-        {"bounded", est.bounded},
-        {"scale", est.scale},
-        {"frames_used", est.frames},
-        {"seconds", est.seconds}}},
-      {"measurements",
-       {{"height", m.height}, {"chest", m.chest}, {"waist", m.waist}, {"hip", m.hip}}},
-      {"skeleton", joints},
-      {"body_standard", "body_standard.ply"},
-      {"motion", "motion.bvh"},
-      {"frames_failed", failed},
-      {"frames", jf}};
+  json result = {{"format", "bodyshape-fit"},
+                 {"method", info.method},
+                 {"version", 1},
+                 {"units", "m"},
+                 {"mode", to_string(info.mode)},
+                 {"model", info.model.string()},
+                 {"shape",
+                  {{"coefficients", std::vector<double>(est.z.data(), est.z.data() + est.z.size())},
+                   {"mean_before_bound",
+                    std::vector<double>(est.mean.data(), est.mean.data() + est.mean.size())},
+                   {"bounded", est.bounded},
+                   {"scale", est.scale},
+                   {"frames_used", est.frames},
+                   {"seconds", est.seconds}}},
+                 {"measurements",
+                  {{"height", m.height}, {"chest", m.chest}, {"waist", m.waist}, {"hip", m.hip}}},
+                 {"skeleton", joints},
+                 {"body_standard", "body_standard.ply"},
+                 {"motion", "motion.bvh"},
+                 {"frames_failed", failed},
+                 {"frames", jf}};
+  if (!info.quality.is_null()) result["quality"] = info.quality;
   write_text_atomic(out / "result.json", result.dump(2) + "\n");
 }
 

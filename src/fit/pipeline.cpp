@@ -35,28 +35,71 @@ FitMode parse_fit_mode(const std::string& name) {
   throw InvalidInput("unknown fit mode '" + name + "' (expected sequence or postures)");
 }
 
-LandmarkTracking parse_landmark_tracking(const std::string& name) {
-  if (name == "markov") return LandmarkTracking::kMarkovNetwork;
-  if (name == "posture") return LandmarkTracking::kPreviousPosture;
-  throw InvalidInput("unknown landmark tracking '" + name + "' (expected markov or posture)");
-}
-
-const char* to_string(LandmarkTracking t) {
-  return t == LandmarkTracking::kMarkovNetwork ? "markov" : "posture";
-}
-
-ScaleSource parse_scale_source(const std::string& name) {
-  if (name == "shape-space") return ScaleSource::kShapeSpace;
-  if (name == "posed") return ScaleSource::kPosedFrames;
-  if (name == "unposed") return ScaleSource::kUnposedFrames;
-  throw InvalidInput("unknown scale source '" + name +
-                     "' (expected shape-space, posed or unposed)");
+const char* to_string(LabelSetCentre c) {
+  return c == LabelSetCentre::kPreviousPrediction ? "previous-prediction" : "extrapolated-fit";
 }
 
 const char* to_string(ScaleSource s) {
-  return s == ScaleSource::kShapeSpace    ? "shape-space"
-         : s == ScaleSource::kPosedFrames ? "posed"
-                                          : "unposed";
+  return s == ScaleSource::kShapeSpace ? "shape-space" : "unposed-frames";
+}
+
+PostureFitOptions FitOptions::lbfgs_posture_options() {
+  PostureFitOptions o;
+  o.solver = SolverKind::kLbfgs;
+  return o;
+}
+
+RestrictionOptions FitOptions::default_restriction() {
+  RestrictionOptions r;
+  r.reconstruction.max_iterations = 300;
+  r.reconstruction.anchor_weight = 1;
+  return r;
+}
+
+FitOptions FitOptions::paper() {
+  FitOptions o;
+  o.prediction.use_paper_potentials();
+  o.label_centre = LabelSetCentre::kPreviousPrediction;
+  o.shape.local_neighbourhoods = false;
+  o.restriction.reconstruction.anchor_weight = 0;
+  o.scale_source = ScaleSource::kShapeSpace;
+  o.scan_smoothing_iterations = 0;
+  return o;
+}
+
+FitOptions FitOptions::preset(const std::string& name) {
+  if (name == "default") return FitOptions{};
+  if (name == "paper") return paper();
+  throw InvalidInput("unknown preset '" + name + "' (expected default or paper)");
+}
+
+void FitOptions::validate() const {
+  const auto check = [](bool ok, const std::string& what) {
+    if (!ok) throw InvalidInput("fit options: " + what);
+  };
+  check(std::isfinite(snap.max_distance) && snap.max_distance > 0,
+        "the maximum landmark distance must be a positive number of metres");
+  check(prediction.labels >= 1, "landmark label sets need at least 1 label");
+  check(std::isfinite(prediction.node_weight) && prediction.node_weight >= 0 &&
+            std::isfinite(prediction.edge_weight) && prediction.edge_weight >= 0,
+        "the landmark potential weights must be finite and non-negative");
+  check(std::isfinite(prediction.motion_sigma) && prediction.motion_sigma >= 0,
+        "the landmark motion prior must be finite and non-negative (metres)");
+  check(std::isfinite(restriction.bound) && restriction.bound > 0,
+        "the shape bound must be positive");
+  double sum = 0;
+  for (double w : restriction.confidence) {
+    check(std::isfinite(w) && w >= 0, "confidence weights must be finite and non-negative");
+    sum += w;
+  }
+  check(restriction.confidence.empty() || sum > 0, "the confidence weights are all zero");
+  const ReconstructionOptions& r = restriction.reconstruction;
+  check(r.max_iterations >= 0, "the restriction's iterations must be non-negative");
+  check(std::isfinite(r.anchor_weight) && r.anchor_weight >= 0 && r.anchor_weight <= 1e6,
+        "the restriction anchor weight must be in [0, 1e6]");
+  check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
+  check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
+        "scan smoothing must be 0 to 100 Taubin pairs");
 }
 
 const char* to_string(FitMode m) {
@@ -83,6 +126,7 @@ void distance_to_scan(const Vertices& V, const ScanIndex& scan, double& mean, do
 
 Fitter::Fitter(const Model& model, FitOptions options)
     : model_(model), options_(std::move(options)), topo_(model.laplace_topology()) {
+  options_.validate();
   model_.rigged.validate();
 }
 
@@ -91,6 +135,54 @@ double Fitter::scale_of(const Vertices& V) const {
   AverageGeodesicOptions o;
   o.num_sources = options_.scale_sources;
   return average_geodesic_distance(fm, o).mean;
+}
+
+Mesh Fitter::filter(const Mesh& scan) const {
+  TaubinOptions taubin;
+  taubin.iterations = options_.scan_smoothing_iterations;
+  return taubin.iterations > 0 ? taubin_smooth(scan, taubin) : Mesh{};
+}
+
+void Fitter::shape_step(const ScanIndex& tree, FrameFit& f) const {
+  // Step 3 (paper §5.3): E_shape from the posed template.
+  const Vertices posed = pose_template(model_.rigged, f.posture);
+  if (options_.fit_shape) {
+    const auto t0 = Clock::now();
+    const ShapeFitResult sh = fit_shape(posed, model_.rigged.F, tree, options_.shape);
+    f.seconds.shape = since(t0);
+    f.shape_summary = sh.summary();
+    if (sh.status == SolverStatus::kFailed || !sh.V.allFinite()) {
+      f.failure = "shape fitting failed (" + f.shape_summary + ")";
+      return;
+    }
+    f.fitted = sh.V;
+  } else {
+    f.fitted = posed;
+    f.shape_summary = "skipped";
+  }
+  f.fitted_landmarks = landmarks_on_scan(f.fitted, model_.rigged.landmark_vertex, tree);
+  distance_to_scan(f.fitted, tree, f.mean_distance, f.p95_distance);
+  f.ok = true;
+}
+
+FrameFit Fitter::fit_frame_from_posture(const Mesh& scan, int index, const Posture& posture,
+                                        const LandmarkPositions& landmarks) const {
+  FrameFit f;
+  f.index = index;
+  f.landmarks_given = true;
+  f.landmarks = landmarks;
+  f.posture = posture;
+  f.posture_summary = "given";
+  const Mesh filtered = filter(scan);
+  const ScanIndex tree(options_.scan_smoothing_iterations > 0 ? filtered : scan);
+  try {
+    shape_step(tree, f);
+  } catch (const InvalidInput&) {
+    throw;
+  } catch (const std::exception& e) {
+    f.failure = e.what();
+  }
+  return f;
 }
 
 FrameFit Fitter::fit_frame(const Mesh& scan, int index,
@@ -102,32 +194,24 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   // Steps 1–3 see the scan low-pass filtered, if asked (FitOptions::scan_smoothing_iterations).
   // Preparing the scan (filter, k-d tree) counts to step 1's time.
   auto t0 = Clock::now();
-  TaubinOptions taubin;
-  taubin.iterations = options_.scan_smoothing_iterations;
-  const Mesh filtered = taubin.iterations > 0 ? taubin_smooth(scan, taubin) : Mesh{};
-  const Mesh& input = taubin.iterations > 0 ? filtered : scan;
-  const ScanIndex tree(input, options_.scan_normal_radius);
+  const Mesh filtered = filter(scan);
+  const Mesh& input = options_.scan_smoothing_iterations > 0 ? filtered : scan;
+  const ScanIndex tree(input);
 
-  // Step 1 (paper §5.1): landmarks, given or predicted from the previous frame's.
-  const bool track_by_posture =
-      !given && previous && options_.tracking == LandmarkTracking::kPreviousPosture;
+  // Step 1 (paper §5.1): landmarks, given or predicted from the previous frames'.
   if (given) {
     f.landmarks_given = true;
-    f.landmarks = snap_landmarks(*given, tree, source, {}, &f.landmark_snap);
-  } else if (track_by_posture) {
-    f.landmarks = previous->fitted_landmarks;  // replaced by the fitted template's below
+    f.landmarks = snap_landmarks(*given, tree, source, options_.snap, &f.landmark_snap);
   } else {
     if (!previous) throw InvalidInput(source + ": no landmarks given and no previous frame");
-    const auto reference = [this](const FrameFit& x) {
-      return options_.track_from_fit ? x.fitted_landmarks : x.landmarks;
-    };
-    LandmarkPositions centre = reference(*previous);
-    if (options_.extrapolate_motion && before && previous->index == index - 1 &&
-        before->index == index - 2)
-      centre = 2 * centre - reference(*before);
-    const LandmarkPredictionResult p =
-        predict_landmarks(model_.landmark_model, input, centre, options_.prediction);
-    f.landmarks = p.landmarks;
+    LandmarkPositions centre = previous->landmarks;
+    if (options_.label_centre == LabelSetCentre::kExtrapolatedFit) {
+      centre = previous->fitted_landmarks;
+      if (before && previous->index == index - 1 && before->index == index - 2)
+        centre = 2 * centre - before->fitted_landmarks;
+    }
+    f.landmarks =
+        predict_landmarks(model_.landmark_model, input, centre, options_.prediction).landmarks;
   }
   f.seconds.landmarks = since(t0);
 
@@ -138,48 +222,20 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     const Posture init = previous && options_.mode == FitMode::kSequence
                              ? previous->posture
                              : initial_posture_from_landmarks(model_.rigged, f.landmarks);
-    PostureFitOptions lo = options_.posture;
-    lo.solver = options_.landmark_solver;
-    PostureFitResult lnd;
-    if (track_by_posture) {
-      lnd.posture = init;
-    } else {
-      lnd = fit_posture_to_landmarks(model_.rigged, f.landmarks, init, lo);
-    }
+    const PostureFitResult lnd =
+        fit_posture_to_landmarks(model_.rigged, f.landmarks, init, options_.landmark_posture);
     const PostureFitResult nn =
         fit_posture_to_scan(model_.rigged, tree, lnd.posture, options_.posture);
     f.seconds.posture = since(t0);
     f.posture = nn.posture;
-    f.posture_summary = "E_lnd: " + (track_by_posture ? std::string("skipped") : lnd.summary()) +
-                        "; E_nn: " + nn.summary();
-    if (track_by_posture)
-      f.landmarks = landmarks_on_scan(pose_template(model_.rigged, f.posture),
-                                      model_.rigged.landmark_vertex, tree);
+    f.posture_summary = "E_lnd: " + lnd.summary() + "; E_nn: " + nn.summary();
     if (lnd.status == SolverStatus::kFailed || nn.status == SolverStatus::kFailed ||
         !finite(f.posture)) {
       f.failure = "posture fitting failed (" + f.posture_summary + ")";
       return f;
     }
 
-    // Step 3 (paper §5.3): E_shape from the posed template.
-    const Vertices posed = pose_template(model_.rigged, f.posture);
-    if (options_.fit_shape) {
-      t0 = Clock::now();
-      const ShapeFitResult sh = fit_shape(posed, model_.rigged.F, tree, options_.shape);
-      f.seconds.shape = since(t0);
-      f.shape_summary = sh.summary();
-      if (sh.status == SolverStatus::kFailed || !sh.V.allFinite()) {
-        f.failure = "shape fitting failed (" + f.shape_summary + ")";
-        return f;
-      }
-      f.fitted = sh.V;
-    } else {
-      f.fitted = posed;
-      f.shape_summary = "skipped";
-    }
-    f.fitted_landmarks = landmarks_on_scan(f.fitted, model_.rigged.landmark_vertex, tree);
-    distance_to_scan(f.fitted, tree, f.mean_distance, f.p95_distance);
-    f.ok = true;
+    shape_step(tree, f);
   } catch (const InvalidInput&) {
     throw;
   } catch (const std::exception& e) {
@@ -212,11 +268,9 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
 
   RestrictionOptions ro = options_.restriction;
   ro.confidence = confidence;
-  ro.reconstruction.max_iterations = options_.restriction_iterations;
-  if (options_.restriction_anchor_weight > 0) {
-    ro.reconstruction.anchor = &model_.joint_regressor.weights;
-    ro.reconstruction.anchor_weight = options_.restriction_anchor_weight;
-  }
+  // The skeleton anchor holds the model's regressed joints (DESIGN §5).
+  ro.reconstruction.anchor =
+      ro.reconstruction.anchor_weight > 0 ? &model_.joint_regressor.weights : nullptr;
   const auto scale = [this](const Vertices& V, const Faces&) { return scale_of(V); };
   const RestrictionResult r = restrict_to_shape_space(model_.shape_space, topo_, fitted, scale, ro);
   est.z = r.z;
@@ -235,24 +289,17 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   };
   // Target s of every frame's body; r.frames[k] has s = r.scale.
   std::vector<double> frame_target(fitted.size(), r.scale);
-  if (options_.scale_source != ScaleSource::kShapeSpace) {
+  if (options_.scale_source == ScaleSource::kUnposedFrames) {
     std::vector<double> unposed(fitted.size(), 0);
-    if (options_.scale_source == ScaleSource::kUnposedFrames) {
-      for (size_t k = 0; k < fitted.size(); ++k)
-        unposed[k] = scale_of(unskinned(fitted[k], k)) * posture(k).scale;
-    }
-    const std::vector<double>& s =
-        options_.scale_source == ScaleSource::kUnposedFrames ? unposed : r.frame_scales;
     double sum = 0, wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
-      sum += weight(k) * s[k];
+      unposed[k] = scale_of(unskinned(fitted[k], k)) * posture(k).scale;
+      sum += weight(k) * unposed[k];
       wsum += weight(k);
     }
     if (wsum > 0) est.scale = sum / wsum;
     for (size_t k = 0; k < fitted.size(); ++k)
-      frame_target[k] = options_.scale_source == ScaleSource::kUnposedFrames
-                            ? est.scale * r.frame_scales[k] / unposed[k]
-                            : est.scale;
+      frame_target[k] = est.scale * r.frame_scales[k] / unposed[k];
   }
 
   const double per_frame = since(t0) / static_cast<double>(fitted.size());
@@ -269,26 +316,41 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     distance_to_scan(f.body, tree, f.mean_distance, f.p95_distance);
   }
 
-  // The body in the standard posture: a start deformed to the same point z by E_human (the
-  // posture of the start is kept, the shape becomes z's; §5.4), scaled to s.
+  // The body in the standard posture: the (weighted) mean of the restricted frame bodies
+  // un-skinned to the standard posture, deformed to the same point z by E_human like the frames
+  // (the posture of the start is kept, the shape becomes z's; §5.4), scaled to s. Un-skinning
+  // removes the root transform, so the start lands on the template's place.
   Vertices omega;
   double s_z = 0;
   model_.shape_space.reconstruct(est.z, omega, s_z);
   ReconstructionOptions rec = ro.reconstruction;
   rec.target_scale = est.scale;
   rec.average_geodesic_distance = scale;
-  Vertices start = model_.rigged.V;
-  rec.max_iterations = options_.standard_body_iterations;
-  if (options_.standard_body_start == StandardBodyStart::kUnposedFrames) {
-    // The frames land on the template's place (un-skinning removes the root transform).
-    Vertices sum = Vertices::Zero(start.rows(), 3);
-    double wsum = 0;
+  Vertices start = Vertices::Zero(model_.rigged.V.rows(), 3);
+  double wsum = 0;
+  for (size_t k = 0; k < est.frames.size(); ++k) {
+    start += weight(k) * unskinned(frames[static_cast<size_t>(est.frames[k])].body, k);
+    wsum += weight(k);
+  }
+  start = wsum > 0 ? Vertices(start / wsum) : model_.rigged.V;
+  // The fitted postures bend the template's skeleton, whose proportions are not the subject's:
+  // un-skinning by them distorts the body. Refinement: rig the current standard-posture body
+  // (joints from the model's regressor), fit its posture to each restricted frame body with the
+  // known vertex correspondence, and un-skin by that posture about the body's own joints.
+  std::vector<int> all(static_cast<size_t>(start.rows()));
+  std::iota(all.begin(), all.end(), 0);
+  for (int it = 0; it < options_.unpose_refinements; ++it) {
+    RiggedTemplate own = model_.rigged;
+    own.V = start;
+    own.skeleton = model_.joint_regressor.apply(start);
+    Vertices next = Vertices::Zero(start.rows(), 3);
     for (size_t k = 0; k < est.frames.size(); ++k) {
-      sum += weight(k) * unskinned(frames[static_cast<size_t>(est.frames[k])].body, k);
-      wsum += weight(k);
+      const Vertices& body = frames[static_cast<size_t>(est.frames[k])].body;
+      const Posture p = fit_posture_to_points(own, all, body, posture(k), options_.posture).posture;
+      Vertices u = unskin_vertices(body, own.weights, bone_transforms(own.skeleton, p));
+      next += weight(k) * u;
     }
-    if (wsum > 0) start = sum / wsum;
-    rec.max_iterations = options_.restriction_iterations;
+    start = next / wsum;
   }
   est.body_standard = reconstruct_from_coordinates(start, topo_, omega, rec).V;
   est.skeleton = model_.joint_regressor.apply(est.body_standard);

@@ -1,7 +1,5 @@
 #include "bodyshape/fit/posture_fit.h"
 
-#include <ceres/ceres.h>
-
 #include <LBFGS.h>
 #include <algorithm>
 #include <chrono>
@@ -19,7 +17,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Stopping rules shared by both Levenberg–Marquardt implementations (Ceres' names).
+// Stopping rules of the Levenberg–Marquardt solver (named as Ceres names its).
 constexpr double kGradientTolerance = 1e-12;
 constexpr double kParameterTolerance = 1e-10;
 
@@ -64,27 +62,6 @@ struct PointProblem {
       posed += it.value() * (bones[static_cast<size_t>(it.col())] * v);
     }
     return sqrt_weight(i) * (posed - targets.row(i).transpose());
-  }
-
-  // r: 3n residuals; J (optional): 3n × 55 row-major.
-  void evaluate(const double* params, double* r, double* J) const {
-    const Posture p = from_vector(Eigen::Map<const PostureVector>(params));
-    const PostureDerivatives d = bone_transforms_with_jacobian(t.skeleton, p);
-    const auto n = num_points();
-#pragma omp parallel for schedule(static) if (n > 2000)
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Vector3d res = residual(d.bones, i);
-      r[3 * i] = res.x();
-      r[3 * i + 1] = res.y();
-      r[3 * i + 2] = res.z();
-      if (J) {
-        PointJacobian Jp;
-        skinned_point_jacobian(d, t.weights, vertices[static_cast<size_t>(i)],
-                               t.V.row(vertices[static_cast<size_t>(i)]).transpose(), Jp);
-        Eigen::Map<Eigen::Matrix<double, 3, kNumPostureParams, Eigen::RowMajor>>(
-            J + 3 * i * kNumPostureParams) = sqrt_weight(i) * Jp;
-      }
-    }
   }
 
   // ‖r‖² at x, without Jacobians (InvalidInput, from bone_transforms, for an invalid posture).
@@ -250,25 +227,6 @@ struct PointProblem {
   }
 };
 
-class PostureCost final : public ceres::CostFunction {
- public:
-  explicit PostureCost(const PointProblem& p) : p_(p) {
-    set_num_residuals(p.num_residuals());
-    mutable_parameter_block_sizes()->push_back(kNumPostureParams);
-  }
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    p_.evaluate(parameters[0], residuals, jacobians ? jacobians[0] : nullptr);
-    for (int i = 0; i < num_residuals(); ++i) {
-      if (!std::isfinite(residuals[i])) return false;
-    }
-    return true;
-  }
-
- private:
-  const PointProblem& p_;
-};
-
 double energy(const PointProblem& p, const PostureVector& x) {
   return p.energy_at(x);
 }
@@ -347,28 +305,7 @@ void solve(const PointProblem& problem, PostureVector& x, const PostureFitOption
     solve_normal_equations(problem, x, o, max_iterations, result);
     return;
   }
-  if (o.solver == SolverKind::kLevenbergMarquardt) {
-    ceres::Problem cp;
-    cp.AddResidualBlock(new PostureCost(problem), nullptr, x.data());
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-    so.max_num_iterations = max_iterations;
-    so.function_tolerance = o.function_tolerance;
-    so.gradient_tolerance = kGradientTolerance;
-    so.parameter_tolerance = kParameterTolerance;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    so.num_threads = 1;  // the cost function parallelises itself
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &cp, &summary);
-    result.iterations += static_cast<int>(summary.iterations.size());
-    result.status = summary.termination_type == ceres::CONVERGENCE ? SolverStatus::kConverged
-                    : summary.termination_type == ceres::NO_CONVERGENCE
-                        ? SolverStatus::kMaxIterations
-                        : SolverStatus::kFailed;
-    return;
-  }
-  // The paper's variant: quasi-Newton (L-BFGS) on E = ‖r‖², ∇E = 2 Jᵀ r (accumulated per
+  // The paper's solver: quasi-Newton (L-BFGS) on E = ‖r‖², ∇E = 2 Jᵀ r (accumulated per
   // vertex like the normal equations, without forming J).
   LBFGSpp::LBFGSParam<double> param;
   param.max_iterations = max_iterations;

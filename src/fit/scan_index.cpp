@@ -21,9 +21,7 @@ struct ScanIndex::Impl {
   std::unique_ptr<Tree> tree;
 };
 
-ScanIndex::ScanIndex(const Mesh& scan, double normal_radius) : impl_(std::make_unique<Impl>()) {
-  if (!(normal_radius >= 0) || !std::isfinite(normal_radius))
-    throw InvalidInput("scan normal smoothing radius must be finite and >= 0");
+ScanIndex::ScanIndex(const Mesh& scan) : impl_(std::make_unique<Impl>()) {
   if (scan.V.rows() == 0) throw InvalidInput("scan has no vertices");
   if (!scan.V.allFinite()) throw InvalidInput("scan has non-finite vertex positions");
   impl_->mesh = scan;
@@ -38,24 +36,6 @@ ScanIndex::ScanIndex(const Mesh& scan, double normal_radius) : impl_(std::make_u
   impl_->tree =
       std::make_unique<Tree>(3, impl_->adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   impl_->tree->buildIndex();
-  if (normal_radius > 0) {
-    const Normals& N = impl_->mesh.N;
-    Normals smooth(N.rows(), 3);
-    const double r2 = normal_radius * normal_radius;
-#pragma omp parallel for schedule(dynamic, 1024)
-    for (Eigen::Index i = 0; i < N.rows(); ++i) {
-      std::vector<std::pair<int, double>> found;
-      nanoflann::SearchParams sp;
-      sp.sorted = false;
-      const Eigen::Vector3d p = impl_->mesh.V.row(i).transpose();
-      impl_->tree->radiusSearch(p.data(), r2, found, sp);
-      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
-      for (const auto& [j, d2] : found) sum += N.row(j);
-      const double len = sum.norm();
-      smooth.row(i) = len > 0 ? Eigen::RowVector3d(sum / len) : Eigen::RowVector3d(N.row(i));
-    }
-    impl_->mesh.N = smooth;
-  }
 }
 
 ScanIndex::~ScanIndex() = default;

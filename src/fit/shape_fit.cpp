@@ -106,16 +106,11 @@ Fidelity fidelity(const Vec3& p, const ShapeCorrespondences& c, Eigen::Index j,
   // ρ (paper §5.3): the distance along the scan's outer normal n(NN) to the tangent plane at NN,
   // counted only outside (nᵀe > 0). It penalises template vertices outside the scan, i.e. it
   // "encourages the template to stay within the volume of the observed scan" – the body is
-  // under the clothes. Linear as in the paper (squared only on request).
+  // under the clothes. Linear as in the paper.
   const double s = n.dot(e);
   if (s > 0) {
-    if (w.squared_clothing) {
-      f.clothing = w.clothing * s * s;
-      f.grad_p += 2 * w.clothing * s * n;
-    } else {
-      f.clothing = w.clothing * s;
-      f.grad_p += w.clothing * n;
-    }
+    f.clothing = w.clothing * s;
+    f.grad_p += w.clothing * n;
   }
   return f;
 }
@@ -182,7 +177,8 @@ InnerResult solve_lbfgs(const Vertices& V, const ShapeNeighbourhoods& D,
   LBFGSpp::LBFGSParam<double> param;
   // History 5, not 10: LBFGS++'s two-loop recursion is serial vector work over all 7 #V
   // parameters, a third of an iteration at 10 (perf, full resolution); with the short solves
-  // of an ICP step (max_solver_iterations) 5 pairs lose nothing (docs/RESULTS.md, session 6).
+  // of an ICP step (max_solver_iterations) 5 pairs lose nothing (docs/RESULTS.md, "Design
+  // decisions").
   param.m = 5;
   param.epsilon = 1e-10;
   param.epsilon_rel = 1e-7;
@@ -211,171 +207,6 @@ InnerResult solve_lbfgs(const Vertices& V, const ShapeNeighbourhoods& D,
   return res;
 }
 
-// Gauss–Newton / Levenberg–Marquardt on the same energy. Data and smoothness terms are sums of
-// squares (the unit axis r/‖r‖ linearised through P); the linear clothing term max(0, s) is
-// replaced at the current point s₀ by its quadratic majoriser ½(s²/(2|s₀|) + |s₀|/2 + s)
-// (exact value and slope at s₀, so the model's gradient is the true one), which lets the
-// quadratic model sit on the kink s = 0 instead of oscillating across it. Each step solves the
-// damped normal equations matrix-free by conjugate gradients with a 7×7 block-Jacobi
-// preconditioner; a step is kept only if the true energy decreases (else the damping grows).
-class GaussNewton {
- public:
-  GaussNewton(const Vertices& V, const ShapeNeighbourhoods& D, const ShapeCorrespondences& c,
-              const ShapeWeights& w)
-      : V_(V), D_(D), c_(c), w_(w), n_(V.rows()) {
-    blocks_.resize(static_cast<size_t>(n_));
-    inv_.resize(static_cast<size_t>(n_));
-    damped_.resize(static_cast<size_t>(n_));
-    P_.resize(static_cast<size_t>(n_));
-    u_.resize(static_cast<size_t>(n_));
-    // |s₀| is clamped below: at s₀ → 0 the majoriser's curvature would be infinite.
-    kink_ = 1e-2 * D.radius;
-  }
-
-  InnerResult solve(Eigen::VectorXd& x, int max_iterations, double tolerance) {
-    InnerResult res;
-    Eigen::VectorXd g(x.size()), dx(x.size()), xn(x.size());
-    double e = shape_energy(V_, D_, c_, w_, x, &g).total();
-    for (int it = 0; it < max_iterations; ++it) {
-      ++res.iterations;
-      build(x);
-      bool improved = false;
-      for (int attempt = 0; attempt < 8 && !improved; ++attempt) {
-        factor();
-        pcg(g, dx);
-        xn = x + dx;
-        normalise_axes(xn);
-        const double en = shape_energy(V_, D_, c_, w_, xn).total();
-        if (std::isfinite(en) && en < e) {
-          improved = true;
-          const double rel = (e - en) / std::max(e, 1e-300);
-          x = xn;
-          e = shape_energy(V_, D_, c_, w_, x, &g).total();
-          lambda_ = std::max(lambda_ / 3, 1e-8);
-          if (rel < tolerance) return res;
-        } else {
-          lambda_ *= 8;
-        }
-      }
-      if (!improved) return res;  // no descent left at this damping: a (local) minimum
-    }
-    return res;
-  }
-
- private:
-  // Per-vertex 7×7 diagonal blocks of the Gauss–Newton Hessian (data, clothing majoriser,
-  // smoothness diagonal) and the axis derivatives P_j.
-  void build(const Eigen::VectorXd& x) {
-    const double ws4 = 4 * w_.smooth;
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index j = 0; j < n_; ++j) {
-      const size_t js = static_cast<size_t>(j);
-      const VertexMap m = vertex_map(V_.row(j).transpose(), x.data() + K * j, true);
-      P_[js] = m.P;
-      Mat7 B = Mat7::Zero();
-      if (c_.active[js]) {
-        B += 2 * w_.data * m.J.transpose() * m.J;
-        const Vec3 nrm = c_.normal.row(j).transpose();
-        const double s = nrm.dot(m.p - c_.target.row(j).transpose());
-        const Vec7 gs = m.J.transpose() * nrm;
-        if (w_.squared_clothing) {
-          if (s > 0) B += 2 * w_.clothing * gs * gs.transpose();
-        } else {
-          B += w_.clothing / (2 * std::max(std::abs(s), kink_)) * gs * gs.transpose();
-        }
-      }
-      double wsum = 0;
-      for (int q = D_.offset[js]; q < D_.offset[js + 1]; ++q) wsum += D_.weight[size_t(q)];
-      B.block<3, 3>(0, 0) += ws4 * wsum * Mat3::Identity();
-      B.block<3, 3>(3, 3) += ws4 * wsum * m.P.transpose() * m.P;
-      B(6, 6) += ws4 * wsum;
-      blocks_[js] = B;
-    }
-  }
-
-  void factor() {
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index j = 0; j < n_; ++j) {
-      const size_t js = static_cast<size_t>(j);
-      Mat7 B = blocks_[js];
-      // Marquardt damping, plus a tiny absolute term for the null direction r ↦ r(1+ε)
-      // (E_shape does not see ‖r‖).
-      B.diagonal() += lambda_ * B.diagonal() + Vec7::Constant(1e-12 + lambda_ * 1e-6);
-      damped_[js] = B;
-      inv_[js] = B.llt().solve(Mat7::Identity());
-    }
-  }
-
-  // y = (H + damping) v
-  void apply(const Eigen::VectorXd& v, Eigen::VectorXd& y) {
-    const double ws4 = 4 * w_.smooth;
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index j = 0; j < n_; ++j) {
-      u_[static_cast<size_t>(j)] = P_[static_cast<size_t>(j)] * v.segment<3>(K * j + 3);
-    }
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index j = 0; j < n_; ++j) {
-      const size_t js = static_cast<size_t>(j);
-      Vec7 out = damped_[js] * v.segment<K>(K * j);
-      Vec3 st = Vec3::Zero(), su = Vec3::Zero();
-      double sa = 0;
-      for (int q = D_.offset[js]; q < D_.offset[js + 1]; ++q) {
-        const int k = D_.index[size_t(q)];
-        const double wk = D_.weight[size_t(q)];
-        st += wk * v.segment<3>(K * k);
-        su += wk * u_[size_t(k)];
-        sa += wk * v[K * k + 6];
-      }
-      out.head<3>() -= ws4 * st;
-      out.segment<3>(3) -= ws4 * P_[js].transpose() * su;
-      out[6] -= ws4 * sa;
-      y.segment<K>(K * j) = out;
-    }
-  }
-
-  void precondition(const Eigen::VectorXd& r, Eigen::VectorXd& z) {
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index j = 0; j < n_; ++j) {
-      z.segment<K>(K * j) = inv_[static_cast<size_t>(j)] * r.segment<K>(K * j);
-    }
-  }
-
-  // Solves (H + damping) dx = −g approximately (inexact Newton: relative residual 1e-2).
-  void pcg(const Eigen::VectorXd& g, Eigen::VectorXd& dx) {
-    const Eigen::Index N = g.size();
-    dx.setZero(N);
-    Eigen::VectorXd r = -g, z(N), p(N), Ap(N);
-    precondition(r, z);
-    p = z;
-    double rz = r.dot(z);
-    const double stop = 1e-4 * r.squaredNorm();
-    for (int it = 0; it < kMaxCg && r.squaredNorm() > stop; ++it) {
-      apply(p, Ap);
-      const double pAp = p.dot(Ap);
-      if (!(pAp > 0)) break;
-      const double alpha = rz / pAp;
-      dx += alpha * p;
-      r -= alpha * Ap;
-      precondition(r, z);
-      const double rz_new = r.dot(z);
-      p = z + (rz_new / rz) * p;
-      rz = rz_new;
-    }
-  }
-
-  static constexpr int kMaxCg = 200;
-  const Vertices& V_;
-  const ShapeNeighbourhoods& D_;
-  const ShapeCorrespondences& c_;
-  const ShapeWeights& w_;
-  Eigen::Index n_;
-  double kink_ = 1e-4;
-  double lambda_ = 1e-4;
-  std::vector<Mat7> blocks_, damped_, inv_;
-  std::vector<Mat3> P_;
-  std::vector<Vec3> u_;
-};
-
 void validate(const Vertices& V, const Faces& F, const ShapeFitOptions& o) {
   if (V.rows() == 0) throw InvalidInput("shape fit: the template has no vertices");
   if (!V.allFinite()) throw InvalidInput("shape fit: the template has non-finite vertices");
@@ -399,7 +230,7 @@ void validate(const Vertices& V, const Faces& F, const ShapeFitOptions& o) {
   non_negative(o.stage_tolerance, "stage_tolerance");
   if (!(o.smooth_weight_factor > 0 && o.smooth_weight_factor < 1))
     throw InvalidInput("shape fit: option smooth_weight_factor must be in (0, 1)");
-  if (o.max_icp_iterations_per_stage < 1 || o.max_solver_iterations < 1 || o.max_lm_iterations < 1)
+  if (o.max_icp_iterations_per_stage < 1 || o.max_solver_iterations < 1)
     throw InvalidInput("shape fit: iteration limits must be at least 1");
 }
 
@@ -599,7 +430,6 @@ ShapeFitResult fit_shape(const Vertices& posed_template, const Faces& F, const S
   w.data = options.data_weight;
   w.clothing = options.clothing_weight;
   w.smooth = options.smooth_weight_start;
-  w.squared_clothing = options.squared_clothing;
 
   ShapeFitResult result;
   result.status = SolverStatus::kConverged;
@@ -624,13 +454,7 @@ ShapeFitResult fit_shape(const Vertices& posed_template, const Faces& F, const S
       const double before = shape_energy(V, D, c, w, x).total();
       if (icp == 0) st.start_energy = before;
       if (stage == 0 && icp == 0) result.initial_energy = before;
-      InnerResult inner;
-      if (options.solver == SolverKind::kLbfgs) {
-        inner = solve_lbfgs(V, D, c, w, x, options.max_solver_iterations, tol);
-      } else {
-        GaussNewton gn(V, D, c, w);
-        inner = gn.solve(x, options.max_lm_iterations, tol);
-      }
+      const InnerResult inner = solve_lbfgs(V, D, c, w, x, options.max_solver_iterations, tol);
       normalise_axes(x);
       const double after = shape_energy(V, D, c, w, x).total();
       ++st.icp_iterations;

@@ -263,7 +263,7 @@ NpzReader::NpzReader(const std::filesystem::path& path) : path_(path) {
     const zip_int64_t got = zip_fread(zf, bytes.data(), st.size);
     // libzip compares the CRC only when a read reaches the end of the member, so read once more:
     // that read must return 0 (end) — -1 is a CRC mismatch, > 0 more data than the header says.
-    // Without it a flipped byte that still inflates to the stated size went unnoticed.
+    // Without it a flipped byte that still inflates to the stated size would go unnoticed.
     std::uint8_t extra = 0;
     const bool ok = got == static_cast<zip_int64_t>(st.size) && zip_fread(zf, &extra, 1) == 0;
     const std::string ferr = ok ? "" : zip_file_strerror(zf);

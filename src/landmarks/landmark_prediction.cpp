@@ -192,7 +192,7 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
 
   // Label sets (paper §5.1): the L vertices nearest to each previous landmark. (Spreading the
   // same L labels over a larger ball was measured worse: more wrong candidates for the same
-  // potentials; docs/RESULTS.md, "Landmark tracking, session 3".)
+  // potentials; docs/RESULTS.md, "Design decisions".)
   const int L = std::min<int>(o.labels, static_cast<int>(m.V.rows()));
   std::array<std::vector<int>, kNumLandmarks> labels;
   for (int k = 0; k < kNumLandmarks; ++k) {

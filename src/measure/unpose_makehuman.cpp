@@ -78,11 +78,11 @@ MakeHumanUnposeModel make_makehuman_unpose_model(const BodyFactory& factory,
   MakeHumanUnposeModel m;
   m.options = o;
   // Optionally (merge_extremities) every bone below wrist, foot and head moves with that bone
-  // (its weights are added to it), which makes the normal equations ~20× cheaper; measured
-  // worse (MeasurementTemplate hip girth off by up to 20 mm, height by up to 39 mm over CC0
-  // poses, against ≤ 7 mm with all bones): an unrepresented finger curl or toe bend is absorbed
-  // by the shape and the neighbouring bones, and leaving those vertices out leaves head and
-  // feet poorly fixed. So it is off by default.
+  // (its weights are added to it), which makes the normal equations ~20× cheaper but the
+  // measurements worse (hip girth and height off by centimetres over CC0 poses, against
+  // millimetres with all bones; docs/RESULTS.md): an unrepresented finger curl or toe bend is
+  // absorbed by the shape and the neighbouring bones, and leaving those vertices out leaves head
+  // and feet poorly fixed. So it is off by default.
   std::vector<int> group(static_cast<size_t>(rig.num_bones()));
   for (int b = 0; b < rig.num_bones(); ++b) group[static_cast<size_t>(b)] = b;
   for (const char* name : {"wrist.L", "wrist.R", "foot.L", "foot.R", "head"}) {
@@ -269,12 +269,11 @@ UnposeResult unpose(const Vertices& P, const MakeHumanUnposeModel& m) {
     // Gauss-Newton normal equations. Unknowns: per bone a left increment B ← (exp ω, τ) ∘ B,
     // ∂(B x)/∂(ω, τ) = [−[B x]×, I]; and the shape coefficients, ∂(Σ w B x)/∂c = A U_i with
     // A = Σ w R. The coefficient block Σ U_iᵀ AᵀA U_i is exact: approximating it by UᵀU/stride
-    // = I/stride, as the first version did, kept the minimum but made the nearly flat direction
-    // (rest shape and all bones moving together) converge so slowly that after 40 iterations
-    // heights were up to 12 mm off, differently per posture (RESULTS.md, "Posture-invariant
-    // measurements (session 3)"). It is summed vertex by vertex (small lazy products): as one
-    // large product of the stacked A U_i it went to Eigen's OpenMP GEMM, and the test's 15
-    // un-posings took 4.3 min instead of 55 s wall on the loaded 2-core machine.
+    // = I/stride keeps the minimum but makes the nearly flat direction (rest shape and all bones
+    // moving together) converge so slowly that 40 iterations leave heights up to 12 mm off,
+    // differently per posture (docs/RESULTS.md, posture-invariant measurements). It is summed
+    // vertex by vertex (small lazy products): as one large product of the stacked A U_i it would
+    // go to Eigen's OpenMP GEMM, several times slower in wall time on a loaded 2-core machine.
     const Vertices X = rest_of(c);
     H.setZero();
     g.setZero();

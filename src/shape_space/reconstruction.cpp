@@ -195,63 +195,17 @@ double scale_about_centroid(Vertices& V, double current_scale, double target_sca
   return factor;
 }
 
-namespace {
-
-/// Fixed-frame iterations (see ReconstructionMethod::FixedFrame). Updates V in place and returns
-/// the number of outer iterations; `energy` is E_human at the returned V.
-int fixed_frame_iterations(Vertices& V, const LaplaceTopology& topo, const Vertices& omega,
-                           const ReconstructionOptions& opt, double& energy) {
-  const Eigen::SparseMatrix<double> L = combinatorial_laplacian(topo);
-  const Eigen::SparseMatrix<double> Lt = L.transpose();
-  Eigen::SparseMatrix<double> A = Lt * L;
-  const double mu = opt.proximal_weight * A.diagonal().mean();
-  for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) += mu;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-  if (ldlt.info() != Eigen::Success)
-    throw Error("reconstruct_from_coordinates: the factorisation of LᵀL + μI failed");
-  // The fixed point is not monotone in E_human (the frames of the new iterate differ from the
-  // frozen ones), so a rise is tolerated for a few iterations and the best iterate is returned.
-  int it = 0, since_best = 0;
-  Eigen::MatrixX3d X, rhs;
-  Vertices cur = V;
-  double cur_energy = energy;
-  for (; it < opt.max_fixed_frame_iterations && since_best < 3; ++it) {
-    const Vertices delta = offsets_from_coordinates(omega, local_frames(cur, topo));
-    rhs = Lt * Eigen::MatrixX3d(delta) + mu * Eigen::MatrixX3d(cur);
-    X = ldlt.solve(rhs);
-    cur = X;
-    const double en = human_energy(cur, topo, omega);
-    const bool small = std::abs(cur_energy - en) <= opt.fixed_frame_tolerance * cur_energy;
-    cur_energy = en;
-    if (en < energy) {
-      V = cur;
-      energy = en;
-      since_best = 0;
-    } else {
-      ++since_best;
-    }
-    if (small) {
-      ++it;
-      break;
-    }
-  }
-  return it;
-}
-
-}  // namespace
-
 ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
                                                   const LaplaceTopology& topo,
                                                   const Vertices& omega,
                                                   const ReconstructionOptions& opt) {
   check_inputs(start, topo, omega, "reconstruct_from_coordinates");
-  if (opt.max_iterations < 0 || opt.history < 1 || opt.gradient_tolerance < 0 ||
-      opt.energy_tolerance < 0 || opt.max_fixed_frame_iterations < 0 ||
-      opt.fixed_frame_tolerance < 0 || !(opt.proximal_weight > 0) || !(opt.anchor_weight >= 0) ||
-      (opt.anchor && opt.anchor->cols() != start.rows()))
+  if (opt.max_iterations < 0 || opt.history < 1 || !(opt.gradient_tolerance >= 0) ||
+      !(opt.energy_tolerance >= 0) || !(opt.anchor_weight >= 0) ||
+      !std::isfinite(opt.anchor_weight) || (opt.anchor && opt.anchor->cols() != start.rows()))
     throw InvalidInput(
         "reconstruct_from_coordinates: options out of range (iterations >= 0, history >= 1, "
-        "tolerances >= 0, proximal_weight > 0, anchor_weight >= 0, anchor columns = vertices)");
+        "tolerances >= 0, finite anchor_weight >= 0, anchor columns = vertices)");
   if (opt.target_scale > 0 && !opt.average_geodesic_distance)
     throw InvalidInput(
         "reconstruct_from_coordinates: target_scale is set but average_geodesic_distance is not");
@@ -264,20 +218,14 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   // precision; there is nothing to minimise (and a line search would only fail on noise).
   const double ell = mean_edge_length(start, topo.faces());
   const double floor_energy = 1e-20 * ell * ell * static_cast<double>(start.rows());
-  double energy = res.initial_energy <= floor_energy ? 0.0 : res.initial_energy;
-
-  if (opt.method != ReconstructionMethod::QuasiNewton && energy > 0)
-    res.fixed_frame_iterations = fixed_frame_iterations(res.V, topo, omega, opt, energy);
-
-  if (opt.method != ReconstructionMethod::FixedFrame && energy > 0) {
+  if (res.initial_energy > floor_energy) {
     // Normalise: x = (V − c)/ℓ and ω/ℓ (E_human is homogeneous of degree 2 under scaling), and
     // divide by the start energy, so the tolerances are relative and independent of units.
     // The objective remembers the best point it evaluated (the answer if a line search throws).
     const Eigen::Index n = start.rows();
     const Vertices omega_n = omega / ell;
     NormalisedObjective obj(topo, omega_n);
-    // Normalised by the original start's energy and gradient (not by those of the fixed-frame
-    // result), so the tolerances mean the same for every method.
+    // Normalised by the start's energy and gradient, so the tolerances are relative.
     obj.inv_e0 = (ell * ell) / res.initial_energy;
     const Vertices S0 = (start.rowwise() - centroid) / ell;
     obj.energy(S0, &obj.G);
@@ -287,8 +235,7 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
       obj.anchor_lambda = opt.anchor_weight;
     }
     const double g_start = obj.G.norm() * obj.inv_e0;
-    const Vertices X0 = (res.V.rowwise() - centroid) / ell;
-    Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(X0.data(), 3 * n);
+    Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(S0.data(), 3 * n);
     LBFGSpp::LBFGSParam<double> param;
     param.m = opt.history;
     param.epsilon = opt.gradient_tolerance * g_start;
@@ -302,7 +249,7 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     // throwing, and L-BFGS goes on from there. Where E_human is nearly discontinuous (a vertex
     // normal close to zero flips its frame), that spent ~30 evaluations per iteration for no
     // decrease: 8584 evaluations for 300 iterations on a full-resolution frame, against 356
-    // here, and a lower energy (docs/RESULTS.md, session 6). Backtracking throws, and the
+    // here, and a lower energy (docs/RESULTS.md, "Speed"). Backtracking throws, and the
     // restart below takes over.
     LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
     // L-BFGS in chunks of kChunk iterations, each restarted from the best point so far. LBFGS++
@@ -359,9 +306,8 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::ostringstream msg;
-  msg << "E_human " << res.initial_energy << " -> " << res.final_energy << " m², "
-      << res.fixed_frame_iterations << " fixed-frame + " << res.iterations << " L-BFGS iterations ("
-      << res.evaluations << " evaluations), " << to_string(res.status);
+  msg << "E_human " << res.initial_energy << " -> " << res.final_energy << " m², " << res.iterations
+      << " L-BFGS iterations (" << res.evaluations << " evaluations), " << to_string(res.status);
   if (!res.message.empty()) msg << " (" << res.message << ")";
   res.message = msg.str();
   return res;

@@ -16,9 +16,9 @@ Vertices skin_vertices(const Vertices& rest, const SkinWeights& weights,
   }
   Vertices out(rest.rows(), 3);
   // Parallel only for large meshes: one MakeHuman body (19158 vertices) skins in ~0.4 ms on one
-  // core, less than an OpenMP fork/join costs on a loaded 2-core machine (measured 27 ms wall
-  // with 2 threads under load vs 1.2 ms with one, bench/skeleton_bench.cpp); callers such as
-  // the database generator parallelise over bodies instead.
+  // core, less than an OpenMP fork/join costs on a loaded 2-core machine (benchmark:
+  // bench/skeleton_bench.cpp); callers such as the database generator parallelise over bodies
+  // instead.
 #pragma omp parallel for schedule(static) if (rest.rows() > 200000)
   for (Eigen::Index j = 0; j < rest.rows(); ++j) {
     // Blend the matrices, then apply once: v' = (Σ_k w_jk B_k) v (paper §5.2).

@@ -533,12 +533,11 @@ SscapeFitResult fit_sscape(const SscapeModel& model, const std::vector<Mesh>& fr
     // joints included (linearize_posed: no inner alternation between the coefficients and the
     // regressed joints is needed). Shape and posture trade off against each other (a limb's
     // rotation or the root scale mimics part of a shape change), so alternating exact steps
-    // zig-zags slowly along that valley (measured: 14 alternations to reach 2.1 mm and a wrong
-    // shape). Each shape step therefore solves for c jointly with a Gauss–Newton correction of
-    // every frame's posture (box on c only, a small damping on the posture correction), and
-    // falls back to the shape alone with the postures fixed when the joint step does not lower
-    // the energy of the current correspondences. Correspondences are re-found
-    // shape_icp_iterations times.
+    // zig-zags slowly along that valley (many alternations, ending at a wrong shape). Each shape
+    // step therefore solves for c jointly with a Gauss–Newton correction of every frame's
+    // posture (box on c only, a small damping on the posture correction), and falls back to the
+    // shape alone with the postures fixed when the joint step does not lower the energy of the
+    // current correspondences. Correspondences are re-found shape_icp_iterations times.
     if (nc > 0) {
       for (int s = 0; s < o.shape_icp_iterations; ++s) {
         if (!shape_step(model, scans, o, sigma, lo, hi, T, r.postures, z)) break;

@@ -1,6 +1,7 @@
-// The evaluation protocols in their --quick form (issue 6, "Checks"): whatever the numbers, the
-// metrics must be complete for both methods, the tables and plots written and valid; on E1 our
-// method must beat S-SCAPE (the paper's result, §6.1). And the plot writer on known series.
+// The evaluation protocols in their --quick form: whatever the numbers, the metrics must be
+// complete for both methods, the tables and plots written and valid; on E1 our method must beat
+// S-SCAPE (the paper's result, §6.1); the error budget's truth substitutions must not make the
+// error larger. And the plot writer on known series.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -206,10 +207,37 @@ TEST(Eval, E4QuickDressedMotion) {
     }
 }
 
+// The budget's monotone structure: putting the truth in place of steps 1–2 (the best template
+// posture) and then of step 3 (T_i = the true posed bodies) does not increase the frame bodies'
+// error to the truth by more than the noise of one quick subject (2 mm), in every population;
+// the truth row is exactly zero.
+TEST(Eval, BudgetQuickTruthSubstitutionsDoNotIncreaseTheError) {
+  const TempDir tmp;
+  const EvalResult r = run_budget(testing::test_factory(), quick_options(tmp.path()));
+  std::cout << r.summary() << "\n" << read_text_file(tmp / "budget.csv");
+  const json m = expect_complete(r, tmp.path(), Experiment::kBudget,
+                                 {"budget.csv", "budget_subjects.csv"}, {});
+  const json& rows = m.at("rows");
+  for (const char* pop : {"bare", "casual_a", "dressed"}) {
+    ASSERT_TRUE(rows.contains(pop)) << pop;
+    for (const auto& name : m.at("row_names"))
+      EXPECT_GT(rows[pop][name.get<std::string>()]["subjects"].get<int>(), 0) << pop << name;
+    const auto err = [&](const char* row) {
+      return rows[pop][row]["vertex_error_mm"]["mean"].get<double>();
+    };
+    EXPECT_GT(err("pipeline"), 0) << pop;
+    EXPECT_LE(err("posture"), err("pipeline") + 2) << pop;
+    EXPECT_LE(err("shape"), err("posture") + 2) << pop;
+    EXPECT_EQ(err("truth"), 0) << pop;
+    for (const char* q : {"height", "waist", "chest", "hip"})
+      EXPECT_EQ(rows[pop]["truth"]["measurement_abs_error_mm"][q]["mean"].get<double>(), 0);
+  }
+}
+
 TEST(EvalCli, HelpAndUnknownExperiment) {
   std::string out;
   ASSERT_EQ(testing::run_cli("eval --help", &out), 0) << out;
-  EXPECT_NE(out.find("E1, E2, E3 or E4"), std::string::npos) << out;
+  EXPECT_NE(out.find("E1, E2, E3, E4 or budget"), std::string::npos) << out;
   EXPECT_NE(out.find("--quick"), std::string::npos) << out;
   const TempDir tmp;
   EXPECT_NE(testing::run_cli("eval E9 --out '" + tmp.path().string() + "'", &out), 0);

@@ -81,39 +81,27 @@ TEST(Pipeline, BareBodyInTheStandardPostureWithTrueLandmarks) {
       measure_standard_posture(run.frames[0].fitted, proxy_test_model().measurement);
   std::cout << "[ measured ] frame 0 body height " << mf.height << ", T_0 height " << mt.height
             << "\n";
-  for (const StandardBodyStart start : {StandardBodyStart::kTemplate,
-                                        StandardBodyStart::kUnposedFrames})
-    for (const ScaleSource src :
-         {ScaleSource::kShapeSpace, ScaleSource::kPosedFrames, ScaleSource::kUnposedFrames}) {
-      FitOptions os = o;
-      os.scale_source = src;
-      os.standard_body_start = start;
-      std::vector<FrameFit> frames = run.frames;
-      const ShapeEstimate e = Fitter(proxy_test_model(), os).restrict(frames, scans);
-      std::cout << "[ measured ] standard body from "
-                << (start == StandardBodyStart::kTemplate ? "template" : "frames")
-                << ", --scale-from " << to_string(src) << ": s " << e.scale << " m, height "
-                << e.measurements.height << " m, chest " << e.measurements.chest << ", waist "
-                << e.measurements.waist << "\n";
-    }
+  {
+    FitOptions os = o;
+    os.scale_source = ScaleSource::kShapeSpace;
+    std::vector<FrameFit> frames = run.frames;
+    const ShapeEstimate e = Fitter(proxy_test_model(), os).restrict(frames, scans);
+    std::cout << "[ measured ] s from z: s " << e.scale << " m, height " << e.measurements.height
+              << " m, chest " << e.measurements.chest << ", waist " << e.measurements.waist << "\n";
+  }
   // The 8-subject test model keeps 3 shape components: the restriction to its space, not the
-  // fit, limits the estimate (the restricted frame body is within 1 cm in height). Measured
-  // 2026-12-13 (session 4): frame body 1.637 m, standard-posture body 1.601 m for a true
-  // 1.645 m. The standard-posture body starts from the frame body un-skinned by its fitted
-  // posture, whose root tilt (6°) and bone rotations compensate the template's other skeleton;
-  // un-skinning them costs 2 cm of height here (from the template instead: 1.589 m; the
-  // session-3 E_nn stopping rule gave 1.614 m). The dressed 5-posture check gains from the
-  // same start (tests/fit/accuracy_test.cpp: height −17 → −4 mm).
+  // fit, limits the estimate, so the standard-posture height is held to 5 cm and the restricted
+  // frame body to 1.5 cm. The standard-posture body starts from the frame body un-skinned by its
+  // fitted posture, whose root tilt and bone rotations compensate the template's other skeleton.
   EXPECT_NEAR(run.shape.measurements.height, m.height, 0.05);
   EXPECT_NEAR(mf.height, m.height, 0.015);
 }
 
-// The first frames of the paper's 31-frame squat, landmarks given on frame 0 only, tracked by
-// both methods of LandmarkTracking. Asserted: every frame is fitted and stays on its scan, and
-// the fitted landmarks (T_i's landmark vertices) of both trackers stay within the 3 cm.
-// The Markov network's raw predictions on these coarse (15 mm) scans are printed, not asserted:
-// measured 66–78 mm (2026-12-13), against 28 mm on the whole squat at 5 mm (docs/RESULTS.md,
-// "Landmark tracking, session 3"): the scanner's smoothing at 15 mm changes the small disks.
+// The first frames of the paper's 31-frame squat, landmarks given on frame 0 only, tracked by the
+// landmark prediction. Asserted: every frame is fitted and stays on its scan, and the fitted
+// landmarks (T_i's landmark vertices) stay within 3 cm of the truth. The raw predictions on
+// these coarse (15 mm) scans are printed, not asserted: the scanner's smoothing at 15 mm changes
+// the small disks (docs/RESULTS.md, "Landmark prediction").
 TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
   const TempDir tmp;
   ScanSetOptions o;
@@ -126,11 +114,8 @@ TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
   const ScanSetFiles set = read_scan_set(o.out);
   std::vector<Mesh> scans;
   for (int i = 0; i < 4; ++i) scans.push_back(read_mesh(set.scans[size_t(i)]));
-  for (const LandmarkTracking tracking :
-       {LandmarkTracking::kMarkovNetwork, LandmarkTracking::kPreviousPosture}) {
-    FitOptions fo;
-    fo.tracking = tracking;
-    const Fitter fitter(proxy_test_model(), fo);
+  {
+    const Fitter fitter(proxy_test_model(), FitOptions{});
     const FitRun run = fit_scans(fitter, scans, {set.landmarks.front()});
     ASSERT_EQ(run.failed, 0);
     for (size_t i = 1; i < run.frames.size(); ++i) {
@@ -139,10 +124,9 @@ TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
       const double lm = (f.landmarks - set.landmarks[i]).rowwise().norm().mean();
       const double fitted = (f.fitted_landmarks - set.landmarks[i]).rowwise().norm().mean();
       const Mesh truth = read_mesh(set.truth_bodies[i]);
-      std::cout << "[ measured ] tracking " << to_string(tracking) << ", frame " << i
-                << ": landmark error " << lm * 1000 << " mm (fitted " << fitted * 1000
-                << " mm), vertex error " << vertex_error(f.body, truth.V) * 1000 << " mm, to scan "
-                << f.mean_distance * 1000 << " mm\n";
+      std::cout << "[ measured ] frame " << i << ": landmark error " << lm * 1000 << " mm (fitted "
+                << fitted * 1000 << " mm), vertex error " << vertex_error(f.body, truth.V) * 1000
+                << " mm, to scan " << f.mean_distance * 1000 << " mm\n";
       EXPECT_TRUE(f.body.allFinite());
       EXPECT_LT(fitted, 0.03);
       EXPECT_LT(f.mean_distance, 0.05);
@@ -157,9 +141,7 @@ TEST(Pipeline, AFailedFrameIsReportedAndSkipped) {
   const TempDir tmp;
   const ScanSetFiles set = make_scans(tmp / "s", 3, 904, "squat", 0.015);
   const std::vector<Mesh> scans = read_all(set.scans);
-  FitOptions fo;
-  fo.tracking = LandmarkTracking::kPreviousPosture;  // about the bookkeeping: skip prediction
-  const Fitter fitter(proxy_test_model(), fo);
+  const Fitter fitter(proxy_test_model(), FitOptions{});
   const auto fail = [](int i) {
     FrameFit f;
     f.index = i;

@@ -24,8 +24,7 @@ TEST(PostureFit, RecoversAPostureFromKnownCorrespondences) {
   for (int v = 0; v < t.V.rows(); v += 7) all.push_back(v);
   Vertices sub(static_cast<Eigen::Index>(all.size()), 3);
   for (size_t i = 0; i < all.size(); ++i) sub.row(Eigen::Index(i)) = target.row(all[i]);
-  for (SolverKind solver :
-       {SolverKind::kLevenbergMarquardt, SolverKind::kNormalEquationsLm, SolverKind::kLbfgs}) {
+  for (SolverKind solver : {SolverKind::kNormalEquationsLm, SolverKind::kLbfgs}) {
     PostureFitOptions o;
     o.solver = solver;
     o.max_iterations = solver == SolverKind::kLbfgs ? 2000 : 100;
@@ -164,44 +163,29 @@ TEST(PostureFit, NormalEquationsMatchFiniteDifferencesAndTheDenseJacobian) {
       << "max |FD Hessian - 2 J^T J| " << worst_h;
 }
 
-TEST(PostureFit, NormalEquationsLmReachesTheCeresMinimum) {
-  // A weighted problem with noise (non-zero minimum), from the identity posture: both
-  // Levenberg–Marquardt implementations must end at the same posture and energy.
+TEST(PostureFit, NormalEquationsLmReachesAStationaryPointBelowLbfgs) {
+  // A weighted problem with noise (non-zero minimum), from the identity posture: the
+  // Levenberg–Marquardt solve ends where the gradient 2 Jᵀr vanishes, at an energy no higher
+  // than a long run of the paper's L-BFGS on the same energy.
   const RiggedTemplate& t = testing::makehuman_base_template();
   const NoisyProblem p = noisy_problem(t, testing::random_test_posture(9, 0.25), 0.005, 2);
   PostureFitOptions o;
-  o.solver = SolverKind::kLevenbergMarquardt;
-  const auto ceres =
-      fit_posture_to_points(t, p.vertices, p.targets, identity_posture(), o, p.weights);
   o.solver = SolverKind::kNormalEquationsLm;
   const auto ne = fit_posture_to_points(t, p.vertices, p.targets, identity_posture(), o, p.weights);
-  std::printf("Ceres LM: %s\nnormal-equations LM: %s\n", ceres.summary().c_str(),
-              ne.summary().c_str());
+  o.solver = SolverKind::kLbfgs;
+  o.max_iterations = 3000;
+  const auto lbfgs =
+      fit_posture_to_points(t, p.vertices, p.targets, identity_posture(), o, p.weights);
+  std::printf("normal-equations LM: %s\nL-BFGS: %s\n", ne.summary().c_str(),
+              lbfgs.summary().c_str());
   EXPECT_EQ(ne.status, SolverStatus::kConverged) << ne.summary();
-  EXPECT_NEAR(ne.final_energy, ceres.final_energy, 1e-7 * ceres.final_energy);
-  EXPECT_LT(max_vertex_error(pose_template(t, ne.posture), pose_template(t, ceres.posture)), 1e-5);
-  // And E_nn with either solver ends at the same fit (3 ICP steps keep the Ceres run short).
-  o.icp_iterations = 3;
-  Mesh scan;
-  scan.V = pose_template(t, testing::random_test_posture(11, 0.2));
-  scan.F = t.F;
-  const ScanIndex index(scan);
-  const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
-  const Posture init =
-      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm)).posture;
-  o.solver = SolverKind::kLevenbergMarquardt;
-  const auto nn_ceres = fit_posture_to_scan(t, index, init, o);
-  o.solver = SolverKind::kNormalEquationsLm;
-  const auto nn_ne = fit_posture_to_scan(t, index, init, o);
-  std::printf("E_nn Ceres LM: %s\nE_nn normal-equations LM: %s\n", nn_ceres.summary().c_str(),
-              nn_ne.summary().c_str());
-  EXPECT_EQ(nn_ne.icp_iterations, nn_ceres.icp_iterations);
-  EXPECT_NEAR(nn_ne.mean_distance, nn_ceres.mean_distance, 2e-4);
-  EXPECT_LT((pose_template(t, nn_ne.posture) - pose_template(t, nn_ceres.posture))
-                .rowwise()
-                .norm()
-                .mean(),
-            1e-3);
+  EXPECT_LE(ne.final_energy, lbfgs.final_energy * (1 + 1e-6));
+  const PostureNormalEquations at_start =
+      posture_normal_equations(t, p.vertices, p.targets, identity_posture(), p.weights);
+  const PostureNormalEquations at_end =
+      posture_normal_equations(t, p.vertices, p.targets, ne.posture, p.weights);
+  EXPECT_LT(at_end.jtr.norm(), 1e-6 * at_start.jtr.norm());
+  EXPECT_NEAR(at_end.energy, ne.final_energy, 1e-12 + 1e-9 * ne.final_energy);
 }
 
 TEST(PostureFit, BatchNearestNeighboursMatchBruteForce) {

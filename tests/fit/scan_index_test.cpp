@@ -22,30 +22,29 @@ double mean_angle_to_radial(const ScanIndex& index, const Vertices& exact) {
   return sum / static_cast<double>(exact.rows());
 }
 
-TEST(ScanIndex, SmoothedNormalsRecoverTheSurfaceOfANoisySphere) {
-  // A 30 cm sphere at about 5 mm edges with 4.5 mm Gaussian vertex noise (the squat noise
-  // check's): the face normals scatter by tens of degrees; averaged over 1.5 cm they point
-  // outwards again. On the clean sphere the averaging changes them by little.
-  const Mesh clean = icosphere(0.3, 6);
-  Mesh noisy = clean;
+TEST(ScanIndex, NormalsFromTheFacesPointOutwardsAndNearestMatchesBruteForce) {
+  // A 30 cm sphere at about 5 mm edges: the area-weighted vertex normals are radial.
+  Mesh sphere = icosphere(0.3, 6);
+  sphere.N = Normals();  // recomputed from the faces by the index
+  const ScanIndex index(sphere);
+  EXPECT_LT(mean_angle_to_radial(index, sphere.V), 0.5 * M_PI / 180);
+
   std::mt19937_64 rng(3);
-  std::normal_distribution<double> n(0, 0.0045);
-  for (Eigen::Index i = 0; i < noisy.V.rows(); ++i)
-    noisy.V.row(i) += Eigen::RowVector3d(n(rng), n(rng), n(rng));
-  noisy.N = Normals();  // recomputed from the faces by the index
-
-  const double raw = mean_angle_to_radial(ScanIndex(noisy), clean.V);
-  const double smooth = mean_angle_to_radial(ScanIndex(noisy, 0.015), clean.V);
-  std::printf("[ measured ] noisy sphere normals: %.1f deg raw, %.1f deg averaged over 1.5 cm\n",
-              raw * 180 / M_PI, smooth * 180 / M_PI);
-  EXPECT_GT(raw, 20 * M_PI / 180);
-  EXPECT_LT(smooth, 0.5 * raw);
-
-  Mesh plain = clean;
-  plain.N = Normals();
-  EXPECT_LT(mean_angle_to_radial(ScanIndex(plain, 0.015), clean.V), 0.5 * M_PI / 180);
-  EXPECT_THROW(ScanIndex(plain, -1), InvalidInput);
-  EXPECT_THROW(ScanIndex(plain, std::nan("")), InvalidInput);
+  std::normal_distribution<double> n(0, 0.2);
+  for (int q = 0; q < 200; ++q) {
+    const Eigen::Vector3d p(n(rng), n(rng), n(rng));
+    double d2 = 0;
+    const int got = index.nearest(p, &d2);
+    Eigen::Index best = 0;
+    const double brute =
+        (sphere.V.rowwise() - p.transpose()).rowwise().squaredNorm().minCoeff(&best);
+    EXPECT_NEAR(d2, brute, 1e-15);
+    EXPECT_NEAR((sphere.V.row(got).transpose() - p).squaredNorm(), brute, 1e-15);
+  }
+  EXPECT_THROW(ScanIndex(Mesh{}), InvalidInput);
+  Mesh bad = sphere;
+  bad.V(0, 0) = std::nan("");
+  EXPECT_THROW(ScanIndex{bad}, InvalidInput);
 }
 
 }  // namespace

@@ -80,11 +80,8 @@ TEST(ShapeFit, GradientMatchesFiniteDifferencesForEveryTerm) {
     const char* name;
     ShapeWeights w;
   };
-  std::vector<Case> cases = {{"data", {1, 0, 0, false}},
-                             {"clothing", {0, 1, 0, false}},
-                             {"clothing squared", {0, 1, 0, true}},
-                             {"smoothness", {0, 0, 1, false}},
-                             {"all", {1, 1, 5, false}}};
+  std::vector<Case> cases = {
+      {"data", {1, 0, 0}}, {"clothing", {0, 1, 0}}, {"smoothness", {0, 0, 1}}, {"all", {1, 1, 5}}};
   for (const Case& cs : cases) {
     double scale = 0;
     const double err = fd_max_error(t.V, D, c, cs.w, x, &scale);
@@ -98,19 +95,19 @@ TEST(ShapeFit, GradientMatchesFiniteDifferencesForEveryTerm) {
     xr[K * j + 6] = 0.3;
   }
   double scale = 0;
-  const ShapeWeights smooth{0, 0, 1, false};
+  const ShapeWeights smooth{0, 0, 1};
   EXPECT_LT(fd_max_error(t.V, D, c, smooth, xr, &scale), 1e-6 * std::max(1.0, scale));
   EXPECT_GT(scale, 1e-2);
   // The energy does not depend on ‖r‖ (only on r/‖r‖).
   Eigen::VectorXd xs = x;
   for (Eigen::Index j = 0; j < t.V.rows(); ++j) xs.segment<3>(K * j + 3) *= 1.0 + 0.1 * double(j);
-  EXPECT_NEAR(shape_energy(t.V, D, c, {1, 1, 5, false}, xs).total(),
-              shape_energy(t.V, D, c, {1, 1, 5, false}, x).total(), 1e-10);
+  EXPECT_NEAR(shape_energy(t.V, D, c, {1, 1, 5}, xs).total(),
+              shape_energy(t.V, D, c, {1, 1, 5}, x).total(), 1e-10);
   // r = 0 (where r/‖r‖ is singular) gives a finite energy and gradient.
   Eigen::VectorXd x0 = x;
   x0.segment<3>(3).setZero();
   Eigen::VectorXd g0;
-  EXPECT_TRUE(std::isfinite(shape_energy(t.V, D, c, {1, 1, 5, false}, x0, &g0).total()));
+  EXPECT_TRUE(std::isfinite(shape_energy(t.V, D, c, {1, 1, 5}, x0, &g0).total()));
   EXPECT_TRUE(g0.allFinite());
 }
 
@@ -170,23 +167,20 @@ TEST(ShapeFit, SphereTemplateFitsALargerConcentricSphere) {
     }
   }
   const double N = double(sc.templ.V.rows());
-  for (SolverKind solver : {SolverKind::kLevenbergMarquardt, SolverKind::kLbfgs}) {
-    ShapeFitOptions o;
-    o.solver = solver;
-    o.local_neighbourhoods = false;  // the paper's global d, as in S above
-    const ShapeFitResult r = fit_shape(sc.templ.V, sc.templ.F, sc.scan, o);
-    SCOPED_TRACE(to_string(solver) + std::string(": ") + r.summary());
-    const double delta = (R1 - R0) * N / (N + r.final_smooth_weight * S);
-    const Eigen::ArrayXd radius = r.V.rowwise().norm().array();
-    // Within 0.2 mm of the analytic radius (the scan's vertices, 1 cm apart, are the targets,
-    // not its surface; the ICP steps per stage are capped).
-    EXPECT_NEAR(radius.mean(), R0 + delta, 2e-4);
-    EXPECT_LT(radius.maxCoeff() - radius.minCoeff(), 1e-3);
-    EXPECT_LT(std::abs(radius.mean() - R1), 0.05 * (R1 - R0));
-    EXPECT_LT(r.final_energy, r.initial_energy);
-    // Each stage lowers its energy.
-    for (const ShapeFitStage& st : r.stages) EXPECT_LE(st.end_energy, st.start_energy);
-  }
+  ShapeFitOptions o;
+  o.local_neighbourhoods = false;  // the paper's global d, as in S above
+  const ShapeFitResult r = fit_shape(sc.templ.V, sc.templ.F, sc.scan, o);
+  SCOPED_TRACE(r.summary());
+  const double delta = (R1 - R0) * N / (N + r.final_smooth_weight * S);
+  const Eigen::ArrayXd radius = r.V.rowwise().norm().array();
+  // Within 0.2 mm of the analytic radius (the scan's vertices, 1 cm apart, are the targets,
+  // not its surface; the ICP steps per stage are capped).
+  EXPECT_NEAR(radius.mean(), R0 + delta, 2e-4);
+  EXPECT_LT(radius.maxCoeff() - radius.minCoeff(), 1e-3);
+  EXPECT_LT(std::abs(radius.mean() - R1), 0.05 * (R1 - R0));
+  EXPECT_LT(r.final_energy, r.initial_energy);
+  // Each stage lowers its energy.
+  for (const ShapeFitStage& st : r.stages) EXPECT_LE(st.end_energy, st.start_energy);
 }
 
 TEST(ShapeFit, ScheduleStopsAsSpecified) {

@@ -38,7 +38,7 @@ TEST(Npz, RoundTripIsBitExact) {
 }
 
 TEST(Npz, NumpyLoadsIt) {
-  // The model file must open with numpy alone (issue 4): ask the system Python.
+  // The model file must open with numpy alone (docs/MODEL.md): ask the system Python.
   if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) {
     GTEST_SKIP() << "python3-numpy is not installed (scripts/install-deps.sh installs it)";
   }

@@ -1,5 +1,5 @@
-// Measurements of a mesh in any topology (issue 3, `--topology scan`): the virtual scan of a
-// generated bare body measures like the body in the template topology.
+// Measurements of a mesh in any topology (`--topology scan`): the virtual scan of a generated
+// bare body measures like the body in the template topology.
 #include <gtest/gtest.h>
 
 #include <cstdio>

@@ -1,5 +1,5 @@
-// Posture invariance of the measurements (issue 3): bodies posed the way all synthetic data is
-// posed (the 163-bone MakeHuman skeleton) are un-posed and measured like the standard posture.
+// Posture invariance of the measurements: bodies posed the way all synthetic data is posed (the
+// 163-bone MakeHuman skeleton) are un-posed and measured like the standard posture.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -22,8 +22,8 @@ const BodyFactory& factory() {
 
 // Each of `count` subjects of sample_population(count, seed) in 5 postures (standard, 2 CC0
 // poses, 2 random postures) is un-posed and measured; every measurement must agree over the 5
-// postures within 5 mm (issue 3: "the same subject in 5 postures gives the same numbers within
-// 5 mm") and lie within 12 mm of the measurement of the true rest body.
+// postures within 5 mm (the same subject in any posture gives the same numbers) and lie within
+// 12 mm of the measurement of the true rest body.
 void check_posture_invariance(int count, std::uint64_t seed) {
   const MakeHumanUnposeModel model = make_makehuman_unpose_model(factory());
   const RiggedTemplate base = subject_template(factory(), make_subject(factory(), {}));
@@ -73,7 +73,7 @@ TEST(Unpose, MakeHumanPosedBodiesMeasureLikeTheStandardPosture) {
 }
 
 // The same check on 4 more subjects (another seed), ~1 min: run with
-// --gtest_also_run_disabled_tests --gtest_filter='Unpose.DISABLED_*' (RESULTS.md, session 3).
+// --gtest_also_run_disabled_tests --gtest_filter='Unpose.DISABLED_*' (docs/RESULTS.md).
 TEST(Unpose, DISABLED_MoreSubjectsMeasureLikeTheStandardPosture) {
   check_posture_invariance(4, 78);
 }

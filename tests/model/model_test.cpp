@@ -369,8 +369,8 @@ TEST(Model, CliTrainAndInspect) {
 namespace bodyshape {
 namespace {
 
-// Bone heat weights on the trained template (issue 4: an option beside the asset weights): a
-// valid rigged template whose dominant bones mostly agree with the asset weights'.
+// Bone heat weights on the trained template (an option beside the asset weights): a valid
+// rigged template whose dominant bones mostly agree with the asset weights'.
 TEST(Model, TrainsWithBoneHeatWeights) {
   const Fixture& f = fixture();
   const TopologyData topo = topology_data(*f.factory, f.trained.model.topology);

@@ -46,26 +46,20 @@ TEST(MakeHumanShape, ReconstructsTheBodyFromItsOwnCoordinates) {
   for (int which = 0; which < 2; ++which) {
     const Vertices& start = which == 0 ? noisy : stretched;
     const double start_err = testing::rigid_aligned_distances(start, body.V).mean();
-    for (const ReconstructionMethod m :
-         {ReconstructionMethod::QuasiNewton, ReconstructionMethod::FixedFrame,
-          ReconstructionMethod::FixedFrameThenQuasiNewton}) {
-      ReconstructionOptions o;
-      o.method = m;
-      o.max_iterations = 300;
-      const ReconstructionResult r = reconstruct_from_coordinates(start, topo, omega, o);
-      const Eigen::VectorXd d = testing::rigid_aligned_distances(r.V, body.V);
-      std::printf(
-          "MakeHuman body, %s start (mean error %.3f mm), method %d: max error %.4f mm, "
-          "mean %.4f mm, %s, %.2f s\n",
-          which == 0 ? "noisy" : "stretched", 1e3 * start_err, static_cast<int>(m),
-          1e3 * d.maxCoeff(), 1e3 * d.mean(), r.message.c_str(), r.seconds);
-      EXPECT_LT(r.final_energy, 0.05 * r.initial_energy);
-      // From a noisy start the paper's quasi-Newton removes the noise (a local correction);
-      // the fixed-frame solve integrates the noisy frames globally and drifts (measured).
-      if (which == 0 && m == ReconstructionMethod::QuasiNewton) {
-        EXPECT_LT(d.mean(), 0.5 * start_err);
-        EXPECT_LT(d.maxCoeff(), 1e-3);  // sub-millimetre
-      }
+    ReconstructionOptions o;
+    o.max_iterations = 300;
+    const ReconstructionResult r = reconstruct_from_coordinates(start, topo, omega, o);
+    const Eigen::VectorXd d = testing::rigid_aligned_distances(r.V, body.V);
+    std::printf(
+        "MakeHuman body, %s start (mean error %.3f mm): max error %.4f mm, mean %.4f mm, %s, "
+        "%.2f s\n",
+        which == 0 ? "noisy" : "stretched", 1e3 * start_err, 1e3 * d.maxCoeff(), 1e3 * d.mean(),
+        r.message.c_str(), r.seconds);
+    EXPECT_LT(r.final_energy, 0.05 * r.initial_energy);
+    // From a noisy start the paper's quasi-Newton removes the noise (a local correction).
+    if (which == 0) {
+      EXPECT_LT(d.mean(), 0.5 * start_err);
+      EXPECT_LT(d.maxCoeff(), 1e-3);  // sub-millimetre
     }
   }
 }

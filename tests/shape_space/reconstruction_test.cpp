@@ -94,21 +94,15 @@ TEST(Reconstruction, OwnCoordinatesReturnTheMesh) {
       {"bent", testing::rigid_motion(testing::bend(V, 0.6, 0.15), {0, 1, 1}, 0.5, {1, 2, 3})},
       {"other shape", testing::limb_shape(templ.V, 0.14, 0.09, 0.45, 0.0)}};
   for (const Start& st : starts) {
-    for (const ReconstructionMethod m :
-         {ReconstructionMethod::QuasiNewton, ReconstructionMethod::FixedFrame,
-          ReconstructionMethod::FixedFrameThenQuasiNewton}) {
-      ReconstructionOptions o;
-      o.method = m;
-      const ReconstructionResult r = reconstruct_from_coordinates(st.V, topo, omega, o);
-      const double err = rigid_aligned_error(r.V, V);
-      std::printf("start %-11s method %d: max error %.2e mm, %s, %.3f s\n", st.name,
-                  static_cast<int>(m), 1e3 * err, r.message.c_str(), r.seconds);
-      EXPECT_LT(err, 1e-5) << st.name << " " << static_cast<int>(m);  // 0.01 mm
-      EXPECT_LT(r.final_energy, 1e-9 * r.initial_energy);
-      EXPECT_NE(r.status, ReconstructionStatus::MaxIterations);
-      // The centroid of the start is kept (translation null space).
-      EXPECT_LT((r.V.colwise().mean() - st.V.colwise().mean()).norm(), 1e-12);
-    }
+    const ReconstructionResult r = reconstruct_from_coordinates(st.V, topo, omega);
+    const double err = rigid_aligned_error(r.V, V);
+    std::printf("start %-11s: max error %.2e mm, %s, %.3f s\n", st.name, 1e3 * err,
+                r.message.c_str(), r.seconds);
+    EXPECT_LT(err, 1e-5) << st.name;  // 0.01 mm
+    EXPECT_LT(r.final_energy, 1e-9 * r.initial_energy);
+    EXPECT_NE(r.status, ReconstructionStatus::MaxIterations);
+    // The centroid of the start is kept (translation null space).
+    EXPECT_LT((r.V.colwise().mean() - st.V.colwise().mean()).norm(), 1e-12);
   }
 }
 
@@ -141,17 +135,12 @@ TEST(Reconstruction, KeepsThePlacementOfTheStart) {
   for (double a : angles) omega += laplace_coordinates(testing::bend(B, a, 0.2), topo);
   omega /= static_cast<double>(angles.size());
   const Vertices bent = testing::bend(A, 0.6, 0.2);
-  for (const ReconstructionMethod m :
-       {ReconstructionMethod::QuasiNewton, ReconstructionMethod::FixedFrame,
-        ReconstructionMethod::FixedFrameThenQuasiNewton}) {
-    const ReconstructionResult q = reconstruct_from_coordinates(bent, topo, omega, {.method = m});
-    std::printf(
-        "posture drift (method %d): mean distance to B bent like the start %.2f mm, to B "
-        "straight %.2f mm (%s)\n",
-        static_cast<int>(m),
-        1e3 * testing::rigid_aligned_distances(q.V, testing::bend(B, 0.6, 0.2)).mean(),
-        1e3 * testing::rigid_aligned_distances(q.V, B).mean(), q.message.c_str());
-  }
+  const ReconstructionResult q = reconstruct_from_coordinates(bent, topo, omega);
+  std::printf(
+      "posture drift: mean distance to B bent like the start %.2f mm, to B straight %.2f mm "
+      "(%s)\n",
+      1e3 * testing::rigid_aligned_distances(q.V, testing::bend(B, 0.6, 0.2)).mean(),
+      1e3 * testing::rigid_aligned_distances(q.V, B).mean(), q.message.c_str());
 }
 
 // The posture anchor (ReconstructionOptions::anchor): from a bent start toward coordinates
@@ -253,7 +242,7 @@ TEST(Reconstruction, StatusAndBadInput) {
   EXPECT_EQ(r.iterations, 3);
   EXPECT_LT(r.final_energy, r.initial_energy);
   EXPECT_STREQ(to_string(r.status), "max iterations");
-  // No iteration allowed: the start comes back unchanged (this crashed before session 4).
+  // No iteration allowed: the start comes back unchanged (an edge case of the iteration loop).
   ReconstructionOptions none;
   none.max_iterations = 0;
   const Vertices bent = testing::bend(V, 0.5, 0.2);

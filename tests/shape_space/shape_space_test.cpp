@@ -220,7 +220,6 @@ TEST(ShapeSpace, HeldOutErrorShrinksWithVarianceKept) {
     double s = 0;
     split_feature_vector(back, omega, s);
     ReconstructionOptions ro;
-    ro.method = ReconstructionMethod::FixedFrameThenQuasiNewton;
     ro.max_iterations = 300;  // the error is the model's, not the optimiser's
     ro.target_scale = s;
     ro.average_geodesic_distance = testing::proxy_scale;

@@ -258,10 +258,10 @@ TEST(BoneHeat, MakeHumanBodyAgreesWithTheAssetWeights) {
   EXPECT_LT(max_jump, 0.5);
 }
 
-// Held-out comparison (issue #4 item 4): subjects posed with the full 163-bone MakeHuman
-// skeleton (how all synthetic data is made), fitted with the 17-bone LBS of the same subject's
-// template carrying either the collapsed asset weights or bone heat weights (one entry per
-// BoneHeatOptions variant). The bone heat weights never see the posed bodies.
+// Held-out comparison: subjects posed with the full 163-bone MakeHuman skeleton (how all
+// synthetic data is made), fitted with the 17-bone LBS of the same subject's template carrying
+// either the collapsed asset weights or bone heat weights (one entry per BoneHeatOptions
+// variant). The bone heat weights never see the posed bodies.
 struct HeldOut {
   SkinningFitError asset;
   std::vector<SkinningFitError> heat;

@@ -252,7 +252,7 @@ TEST(Sscape, RecoversATrainingSubjectInTheStandardPosture) {
   const double body_err = mean_vertex_error(body, aligned);
   std::printf("mean vertex error: posed %.2f mm, standard body %.2f mm (projection %.2f mm)\n",
               1000 * posed_err, 1000 * body_err, 1000 * floor);
-  EXPECT_LT(posed_err, 0.005);  // issue #6: within 5 mm
+  EXPECT_LT(posed_err, 0.005);  // within 5 mm
   EXPECT_LT(body_err, 0.005);
   // The posed output is body_standard posed by the returned posture and skeleton.
   RiggedTemplate t = m.rigged;

@@ -194,9 +194,10 @@ DistanceStats garment_vs_body(const ProxyFit& fit, const Vertices& body_all,
 
 TEST(ProxyFit, ClothesLieOnOrOutsideTheBodyForSeveralSubjects) {
   // Each garment on subjects of the gender it was made for (shoes03 on everybody): the two
-  // default bodies, three chosen extremes and six sampled subjects. Criterion of issue 2: at most a
-  // few mm inside for 99 % of the vertices (1 % quantile of the signed distance ≥ −6 mm) and within
-  // a few cm (99 % quantile of the distance ≤ 6 cm).
+  // default bodies, three chosen extremes and six sampled subjects. A garment lies at most a few
+  // mm inside the body for 99 % of its vertices (1 % quantile of the signed distance ≥ −6 mm) and
+  // within a few cm of it (99 % quantile of the distance ≤ 6 cm), so a dressed scan stays a
+  // scan of the body under clothing.
   const auto& model = shared_makehuman_model();
   std::vector<ShapeParameters> subjects(5);
   subjects[0].macro.gender = 0.0;

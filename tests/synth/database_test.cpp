@@ -146,9 +146,9 @@ namespace {
 TEST(Measure, UnposingA17BonePostureRestoresTheMeasurements) {
   // A subject posed with its own 17-bone skinning is un-posed exactly (the fit recovers the
   // posture from the known correspondence, the blended matrices are inverted), so its
-  // measurements are those of the standard posture. Un-posing bodies posed with the full
-  // MakeHuman skeleton needs the subject's own joints (the joint regressor of the training
-  // issue): with the base skeleton the errors reach centimetres, so that is not claimed here.
+  // measurements are those of the standard posture. Bodies posed with the full MakeHuman
+  // skeleton are un-posed with the MakeHuman rig instead (tests/measure/unpose_test.cpp): the
+  // 17-bone skinning cannot represent their postures.
   ShapeParameters p;
   p.macro.gender = 0.8;
   p.macro.height = 0.6;

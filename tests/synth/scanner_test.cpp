@@ -361,8 +361,9 @@ Mesh makehuman_body() {
 }
 
 TEST(Scanner, BareMakeHumanBodyScanLiesOnTheBody) {
-  // Issue 3: the scan of the bare body lies within 5 mm of the body surface for 95 % of its
-  // vertices; the body vertices a camera sees lie inside or on the scan.
+  // The scan of the bare body lies within 5 mm (one voxel) of the body surface for 95 % of its
+  // vertices, and the body vertices a camera sees lie inside or on the scan: the scanner adds no
+  // surface that is not there and loses none that it sees.
   const Mesh body = makehuman_body();
   ScannerOptions o;
   const BoundingBox box = bounding_box(body.V);
@@ -395,13 +396,13 @@ TEST(Scanner, BareMakeHumanBodyScanLiesOnTheBody) {
 }
 
 TEST(Scanner, DressedMakeHumanBodyLiesInsideItsScan) {
-  // Issue 3: the scan of a dressed body lies outside or on the body (body inside the scan) for
-  // at least 99 % of the body vertices that a camera sees. "Sees" is taken in the stronger
-  // sense: the body vertices the cameras would see on the bare body (rendered alone with the
-  // same cameras), most of which are covered by the clothes in the dressed scan. Measured:
-  // 99.22 % of 11979. The body vertices "directly visible" on the dressed subject (depth within
-  // 2 mm of a camera's: skin, and body under cloth closer than 2 mm) are only reported, 98.84 %
-  // of 6999: the misses are body vertices at the rims of the cloth, where the TSDF rounds the
+  // The scan of a dressed body lies outside or on the body (body inside the scan) for at least
+  // 99 % of the body vertices that a camera sees (the body is under the clothing, as the method
+  // assumes). "Sees" is taken in the stronger sense: the body vertices the cameras would see on
+  // the bare body (rendered alone with the same cameras), most of which are covered by the
+  // clothes in the dressed scan. The body vertices "directly visible" on the dressed subject
+  // (depth within 2 mm of a camera's: skin, and body under cloth closer than 2 mm) are held to
+  // 97 % only: the misses are body vertices at the rims of the cloth, where the TSDF rounds the
   // step from skin to cloth.
   const BodyFactory factory(testing::makehuman_dir());
   ShapeParameters p;

@@ -23,28 +23,19 @@ inline const char* to_string(SolverStatus s) {
   return "unknown";
 }
 
-/// Which solver minimises a least-squares energy. The paper minimises every energy with the
-/// quasi-Newton method L-BFGS-B (§6, Liu & Nocedal); Levenberg–Marquardt exploits the
-/// least-squares structure and is the default where it was measured to converge faster.
+/// Which solver minimises a least-squares energy of the posture (E_lnd, E_nn). The paper
+/// minimises every energy with the quasi-Newton method L-BFGS-B (§6, Liu & Nocedal).
 enum class SolverKind {
-  kLevenbergMarquardt,  ///< Ceres trust-region LM with analytic Jacobians
-  kLbfgs,               ///< LBFGS++ L-BFGS on the same energy and gradient (the paper's choice)
+  kLbfgs,  ///< LBFGS++ L-BFGS on the energy and its gradient (the paper's choice)
   /// Levenberg–Marquardt written for few parameters and many residuals: the normal equations
   /// JᵀJ and Jᵀr are accumulated residual by residual (in parallel) without forming J, and the
-  /// damped system is solved densely (LDLT). Same damping and stopping rules as the Ceres LM.
+  /// damped system is solved densely (LDLT). Written here because a general solver (Ceres)
+  /// forms the 3n × 55 Jacobian and was measured about 10× slower to the same minimum.
   kNormalEquationsLm,
 };
 
 inline const char* to_string(SolverKind s) {
-  switch (s) {
-    case SolverKind::kLevenbergMarquardt:
-      return "levenberg-marquardt";
-    case SolverKind::kLbfgs:
-      return "lbfgs";
-    case SolverKind::kNormalEquationsLm:
-      return "normal-equations-lm";
-  }
-  return "unknown";
+  return s == SolverKind::kLbfgs ? "lbfgs" : "normal-equations-lm";
 }
 
 }  // namespace bodyshape

@@ -1,4 +1,4 @@
-// The paper's evaluation protocols (paper §6; DESIGN §11; issue 6, item 2): one function per
+// The paper's evaluation protocols (paper §6; DESIGN §11): one function per
 // experiment, each generating its own data from fixed seeds, training both methods (ours,
 // paper §4, and the S-SCAPE baseline, DESIGN §7) on the same training database, fitting both to
 // the same inputs with the same landmarks, and writing DIR/metrics.json, CSV tables and plots
@@ -18,6 +18,7 @@
 //   E4 dressed motion (beyond the paper): walk, kick and dance of dressed held-out subjects;
 //      per frame the ground-truth body error and the share of the estimated body inside the
 //      scan; the measurement errors of the shape estimate.
+//   budget: where the error of the shape estimate arises, step by step (run_budget).
 //
 // Held-out subjects are drawn from their own seeds (9000 + …), never from the training
 // database's stream (seed 1). Distances and measurement errors are reported in millimetres.
@@ -38,18 +39,19 @@ namespace bodyshape {
 
 class BodyFactory;
 
-enum class Experiment { kE1, kE2, kE3, kE4 };
-/// "E1".."E4" (case-insensitive); InvalidInput naming the known ones otherwise.
+enum class Experiment { kE1, kE2, kE3, kE4, kBudget };
+/// "E1".."E4", "budget" (case-insensitive); InvalidInput naming the known ones otherwise.
 Experiment parse_experiment(const std::string& name);
 const char* to_string(Experiment e);
 
 /// The fixed seeds of every experiment (recorded in metrics.json).
 struct EvalSeeds {
-  std::uint64_t database = 1;  ///< the training database (generate_database)
-  std::uint64_t e2 = 9000;     ///< E2 subject k: seed e2 + k
-  std::uint64_t e3 = 9100;     ///< E3 subject
-  std::uint64_t e4 = 9200;     ///< E4 motion m (walk, kick, dance): seed e4 + m
-  std::uint64_t noise = 9300;  ///< E3 corruption c, frame i: seed noise + 1000 c + i
+  std::uint64_t database = 1;   ///< the training database (generate_database)
+  std::uint64_t e2 = 9000;      ///< E2 subject k: seed e2 + k
+  std::uint64_t e3 = 9100;      ///< E3 subject
+  std::uint64_t e4 = 9200;      ///< E4 motion m (walk, kick, dance): seed e4 + m
+  std::uint64_t noise = 9300;   ///< E3 corruption c, frame i: seed noise + 1000 c + i
+  std::uint64_t budget = 9400;  ///< budget population p, subject k: seed budget + 100 p + k
 };
 
 /// Sizes of an experiment; default_sizes() gives the full protocol and its --quick reduction.
@@ -107,8 +109,7 @@ struct EvalResult {
 
 /// The caps --quick puts on the fits: E_shape at most 2 ICP steps per ω_smooth stage (instead
 /// of 10), E_human 100 iterations (instead of 300), S-SCAPE 8 alternations (instead of 20).
-/// Measured on the quick E1 (shared machine, session 3, when it also capped the solver
-/// iterations per ICP step at 30 of then 100): about 3× faster fits.
+/// The reduced run's numbers are therefore not the method's.
 void apply_quick_caps(FitOptions& ours, SscapeScansOptions& sscape);
 
 /// The four experiments. Each writes into options.out and returns what it wrote. InvalidInput
@@ -117,6 +118,24 @@ EvalResult run_e1(const BodyFactory& factory, const EvalOptions& options);
 EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options);
 EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options);
 EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options);
+/// The error budget: held-out subjects of four populations (bare; two casual suits; a loose
+/// elegant suit), each scanned in test_postures postures and fitted jointly, with the truth put
+/// in place of one step's output at a time, cumulatively:
+///   pipeline      the method as it is (the true landmarks are its input on every scan);
+///   posture       steps 3–4 from the template's best posture (fitted to the true posed body
+///                 with known correspondence) instead of steps 1–2;
+///   shape         step 4 from the true posed bodies as T_i (only the restriction and the
+///                 measurement act);
+///   unposing      the true posed bodies un-skinned to the standard posture by the best
+///                 postures and averaged (the un-skinning alone, no shape space);
+///   shape space   the true standard-posture body projected into the shape space and
+///                 reconstructed (the space's own representation error);
+///   truth         the true standard-posture body measured by the same code (the reference:
+///                 zero by construction, listed so that the table reads down to the truth).
+/// S-SCAPE gets the pipeline and shape-space rows. Columns: mean and 95th percentile vertex error
+/// to the truth (posed frame bodies for the fitted rows; standard-posture bodies, centroid
+/// aligned, for the others) and the signed errors of height, chest, waist and hip.
+EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options);
 EvalResult run_experiment(Experiment e, const BodyFactory& factory, const EvalOptions& options);
 
 /// Summary statistics of a sample (millimetres in the metrics).

@@ -39,6 +39,8 @@ struct FitOutputInfo {
   std::filesystem::path model;
   std::vector<std::string> scans;  ///< one per frame
   std::string method = "ours";     ///< "ours" or "sscape"
+  /// result.json's "quality" section (quality_json of fit/quality.h); null: not written.
+  nlohmann::json quality;
 };
 
 /// Writes DIR/body_standard.ply, DIR/frames/NNN.ply (frames that succeeded), DIR/motion.bvh

@@ -19,6 +19,7 @@
 
 #include "bodyshape/fit/posture_fit.h"
 #include "bodyshape/fit/scan_index.h"
+#include "bodyshape/fit/scan_input.h"
 #include "bodyshape/fit/shape_fit.h"
 #include "bodyshape/landmarks/landmark_prediction.h"
 #include "bodyshape/measure/measurements.h"
@@ -33,114 +34,75 @@ enum class FitMode { kSequence, kPostures };
 FitMode parse_fit_mode(const std::string& name);
 const char* to_string(FitMode m);
 
-/// How a sequence's landmarks on frames 2..n are found.
-enum class LandmarkTracking {
-  /// Paper §5.1: predicted by the landmark Markov network from the previous frame's.
-  kMarkovNetwork,
-  /// Not predicted: E_lnd is skipped and E_nn starts from the previous frame's posture (ICP
-  /// tracking); the reported landmarks are the posed template's, snapped to the scan.
-  kPreviousPosture,
+/// Where the label sets of a sequence frame's landmarks (step 1) are centred.
+enum class LabelSetCentre {
+  /// Paper §5.1: on frame i−1's predicted landmarks.
+  kPreviousPrediction,
+  /// On the constant-velocity extrapolation 2 l_{i−1} − l_{i−2} of the two previous frames'
+  /// fitted landmarks (the landmark vertices of T_{i−1}, T_{i−2} after steps 2–3, snapped to the
+  /// scan). The fit pools the prediction with the whole scan, and the 200 nearest vertices of a
+  /// 5 mm scan reach less far than a body part moves per frame in a squat (DESIGN §6;
+  /// docs/RESULTS.md, "Design decisions").
+  kExtrapolatedFit,
 };
-LandmarkTracking parse_landmark_tracking(const std::string& name);
-const char* to_string(LandmarkTracking t);
+const char* to_string(LabelSetCentre c);
 
-/// Where the scale s (the average geodesic distance, paper §4.2) of the estimated body comes
-/// from in step 4.
+/// Where the scale s (the average geodesic distance, paper §4.2) of the estimate comes from.
 enum class ScaleSource {
-  /// The paper (§5.4): s reconstructed from z. But s weighs like one Laplace coordinate in the
-  /// PCA (ShapeSpaceOptions::scale_weight), so a space of few components reconstructs it poorly
-  /// (measured: a held-out subject's height 4.9 cm short, tests/fit/pipeline_test.cpp; the
-  /// dressed 5-posture check +20 mm height, +59 mm waist).
+  /// Paper §5.4: s reconstructed from the shape-space point z.
   kShapeSpace,
-  /// The (confidence-weighted) mean of the fitted frames' own s_i, measured in their postures
-  /// (sessions 2–3). s is not posture invariant: on true posed bodies it is 1–4.5 % below the
-  /// standard posture's, so the standard-posture body came out short (dressed check: −64 mm).
-  kPosedFrames,
-  /// The mean s of the fitted frames un-skinned to the standard posture by their fitted
-  /// postures (the standard-posture body's s); each frame's body gets that s times the frame's
-  /// own posture factor s_i(posed) / s_i(un-skinned).
+  /// The (confidence-weighted) mean s of the fitted frames un-skinned to the standard posture by
+  /// their fitted postures; each frame's body gets that s times its own posture factor
+  /// s_i(posed) / s_i(un-skinned). In the PCA s weighs like one Laplace coordinate, so a space of
+  /// few components reconstructs it poorly (DESIGN §5).
   kUnposedFrames,
 };
-ScaleSource parse_scale_source(const std::string& name);
 const char* to_string(ScaleSource s);
-
-/// The start of the E_human minimisation that gives the body in the standard posture (step 4).
-/// DESIGN §5 leaves it open (the paper measures on the posed results).
-enum class StandardBodyStart {
-  /// The template (the mean standard-posture body), deformed to ω(z) to convergence. Far from
-  /// z, it ends where the few-component ω(z) puts it, which can differ from the frames' bodies
-  /// (measured: a held-out bare subject 5.6 cm short while its frame body is 0.8 cm short).
-  kTemplate,
-  /// The (confidence-weighted) mean of the restricted frame bodies un-skinned to the standard
-  /// posture by their fitted postures, deformed to ω(z) like the frames: the standard-posture
-  /// body is then the frames' body.
-  kUnposedFrames,
-};
 
 struct FitOptions {
   FitMode mode = FitMode::kSequence;
-  LandmarkTracking tracking = LandmarkTracking::kMarkovNetwork;
-  PostureFitOptions posture;  ///< step 2 (E_nn; E_lnd too except its solver)
-  /// E_lnd's solver. 14 landmarks leave the 55 posture parameters underdetermined: a
-  /// Levenberg–Marquardt solve runs off to bone rotations of up to 2.8 rad that fit the
-  /// landmarks and nothing else (measured in the S-SCAPE tests), while the paper's quasi-Newton
-  /// method, started from the initialisation, stays near it (an implicit regulariser).
-  SolverKind landmark_solver = SolverKind::kLbfgs;
-  ShapeFitOptions shape;                 ///< step 3
-  LandmarkPredictionOptions prediction;  ///< step 1 on frames 2..n (sequence mode)
-  /// Frame i's label sets are centred on frame i−1's fitted landmarks (the landmark vertices of
-  /// T_{i−1} after steps 2–3, snapped to the scan) instead of its predicted ones (false, the
-  /// paper's §5.1). The fit pools the predictions with the whole scan's evidence, so its
-  /// landmarks err less, and an error of one prediction does not carry over to the next
-  /// frame's candidates (measured: docs/RESULTS.md, "Landmark tracking, session 3").
-  bool track_from_fit = true;
-  /// Label sets of frame i are centred on a constant-velocity extrapolation of the last two
-  /// frames' landmarks, 2 l_{i−1} − l_{i−2} (when frames i−2, i−1 were both fitted), instead of
-  /// l_{i−1} (false, the paper). The paper's 200 nearest vertices of a 5 mm scan reach 3–5 cm,
-  /// while the upper body moves up to 8 cm per frame in the middle of the 31-frame squat, so
-  /// without a motion model the true position is not among the candidates (docs/RESULTS.md,
-  /// "Landmark tracking, session 3").
-  bool extrapolate_motion = true;
-  RestrictionOptions restriction;  ///< step 4; `confidence` = the --weights
-  /// Step 3 can be skipped (then T_i is the posture-fitted template): the ablation of the
-  /// shape-fitting step.
+  /// Step 1 on frames 2..n of a sequence.
+  LandmarkPredictionOptions prediction;
+  LabelSetCentre label_centre = LabelSetCentre::kExtrapolatedFit;
+  /// Given landmarks are snapped to the nearest scan vertex; one farther than
+  /// snap.max_distance (metres) is an error naming it.
+  LandmarkSnapOptions snap;
+  /// Step 2, E_lnd. 14 landmarks leave the 55 posture parameters underdetermined: a
+  /// Levenberg–Marquardt solve runs off along the nearly flat directions (bone twists, bones
+  /// without landmarks), while the paper's quasi-Newton method started from the initialisation
+  /// stays near it, so E_lnd keeps L-BFGS.
+  PostureFitOptions landmark_posture = lbfgs_posture_options();
+  PostureFitOptions posture;  ///< step 2, E_nn
+  ShapeFitOptions shape;      ///< step 3
+  /// false: step 3 is skipped and T_i is the posture-fitted template (posture-only tracking).
   bool fit_shape = true;
-  /// E_human minimisations in the restriction: iterations per frame. Fully converged E_human on
-  /// a frame far from the shape lets the posture drift (the rotation null space of eq. 8 is
-  /// only held by the start), so the paper's quasi-Newton is stopped early (measured).
-  int restriction_iterations = 300;
-  /// Weight λ of the skeleton anchor in the restriction's E_human minimisations
-  /// (ReconstructionOptions::anchor_weight, m² per m², with the model's joint regressor as A):
-  /// every restricted body keeps its 18 joints where the posture and shape fits put them while
-  /// its surface takes z's shape. E_human (local Laplace coordinates in local frames) is nearly
-  /// blind to articulation, and from a T_i far from ω(z) the paper's quasi-Newton run (0 = no
-  /// anchor) rotates limbs off the scan (measured on E1 meshes: 42.5 → 12.3 mm; docs/RESULTS.md,
-  /// session 4). Anchoring the skinning-weighted centroids of the bone regions instead was
-  /// measured weaker (13.9 mm at best).
-  double restriction_anchor_weight = 1.0;
-  /// Where E_human starts the standard-posture body (ShapeEstimate::body_standard) from.
-  StandardBodyStart standard_body_start = StandardBodyStart::kUnposedFrames;
-  /// E_human iterations of the standard-posture body from StandardBodyStart::kTemplate, which
-  /// starts farther from z than the frames do (measured: 300 iterations leave the height 4 mm
-  /// short of 2000's); from kUnposedFrames restriction_iterations are used, like the frames.
-  int standard_body_iterations = 2000;
-  /// Where the restricted bodies' scale s comes from (see ScaleSource).
+  /// Step 4. `restriction.reconstruction` holds the E_human minimisations of every frame and of
+  /// the standard-posture body: at most 300 L-BFGS iterations (a fully converged E_human lets a
+  /// frame's posture drift through the rotation null space of eq. 8) and the skeleton anchor
+  /// λ Σ_k ‖J_k(V) − J_k(T_i)‖² over the model's 18 regressed joints, λ = anchor_weight = 1
+  /// (0 = the paper's E_human alone; DESIGN §5).
+  RestrictionOptions restriction = default_restriction();
   ScaleSource scale_source = ScaleSource::kUnposedFrames;
-  /// Average geodesic distance (the scale s, paper §4.2) of a mesh: sources of the estimate.
+  /// Refinements of the un-skinning that starts the standard-posture body (restrict()): 0 = by
+  /// the fitted template postures only.
+  int unpose_refinements = 0;
+  /// Sources of the average geodesic distance s of a mesh (farthest-point samples).
   int scale_sources = 64;
-  /// Scan normals averaged over this radius (metres; ScanIndex) for steps 2–3; 0 = the
-  /// scan's own normals (the paper). Measured on `bench fit`'s squat with 4.5 mm Gaussian
-  /// noise (docs/RESULTS.md, session 5): 1.5 cm takes the body's error to the truth from 15.2
-  /// to 14.4 mm, but from 9.5 to 9.7 mm on the clean scans, so it is off by default.
-  double scan_normal_radius = 0;
   /// Taubin λ|μ pairs (mesh/smoothing.h) applied to every scan before steps 1–3; 0 = the raw
-  /// scan (the paper). Noise on the scan's vertices reaches every step: the landmarks snap to
-  /// noisy vertices, the nearest neighbours and normals of E_nn and E_shape scatter. Measured
-  /// on `bench fit`'s squat (docs/RESULTS.md, session 5), the body's error to the truth: with
-  /// 4.5 mm Gaussian noise 15.2 mm raw, 10.4 mm with 5 pairs, 10.0 mm with 15; on the clean
-  /// scans 9.5 mm raw, 9.9 mm with 5 pairs. The filter is on by default because real scans are
-  /// noisy and the cost on clean ones is small.
+  /// scan (the paper). Scanner noise reaches every step (landmark snapping, nearest neighbours,
+  /// normals); the cost on clean scans is small (docs/RESULTS.md, "Scan noise").
   int scan_smoothing_iterations = 5;
+
+  /// The paper's algorithm (§5) for comparison: its landmark potentials (node and edge weight
+  /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_shape
+  /// with one global neighbourhood radius, E_human without the anchor, s from z.
+  static FitOptions paper();
+  /// "default" or "paper"; InvalidInput naming both otherwise.
+  static FitOptions preset(const std::string& name);
+  static RestrictionOptions default_restriction();
+  static PostureFitOptions lbfgs_posture_options();
+  /// InvalidInput naming the option that is out of range.
+  void validate() const;
 };
 
 /// Wall seconds of each step for one frame (landmarks includes preparing the scan: its filter
@@ -158,7 +120,7 @@ struct FrameFit {
   bool landmarks_given = false;                             ///< given by the user (else predicted)
   LandmarkPositions landmarks = LandmarkPositions::Zero();  ///< step 1: given or predicted
   /// After step 3: the fitted T_i's landmark vertices, snapped to the scan. The next frame's
-  /// label sets are centred on these (FitOptions::track_from_fit).
+  /// label sets are centred on these (LabelSetCentre::kExtrapolatedFit).
   LandmarkPositions fitted_landmarks = LandmarkPositions::Zero();
   double landmark_snap = 0;  ///< largest move of a given landmark onto the scan, metres
   Posture posture;           ///< step 2
@@ -193,9 +155,14 @@ class Fitter {
   /// fitted frame of a sequence (its landmarks and posture start this one). A frame whose
   /// optimisation breaks down is returned with ok = false and the reason; bad input (landmarks
   /// far from the scan, a scan in another topology) throws InvalidInput.
-  /// `before` is the successful frame before `previous` (for FitOptions::extrapolate_motion).
+  /// `before` is the successful frame before `previous` (LabelSetCentre::kExtrapolatedFit).
   FrameFit fit_frame(const Mesh& scan, int index, const std::optional<LandmarkPositions>& given,
                      const FrameFit* previous, const FrameFit* before = nullptr) const;
+
+  /// Step 3 alone, from a given posture (the landmarks are recorded as given): what the error
+  /// budget (eval/budget) runs with the truth in place of steps 1–2. Failures as fit_frame.
+  FrameFit fit_frame_from_posture(const Mesh& scan, int index, const Posture& posture,
+                                  const LandmarkPositions& landmarks) const;
 
   /// Step 4 over the frames with ok = true: sets every such frame's body (and its distances to
   /// its scan, `scans[i]` for frames[i]) and returns the shape estimate. InvalidInput if no frame
@@ -208,6 +175,8 @@ class Fitter {
   const FitOptions& options() const { return options_; }
 
  private:
+  Mesh filter(const Mesh& scan) const;  ///< the scan filter of steps 1–3 (empty when off)
+  void shape_step(const ScanIndex& tree, FrameFit& f) const;  ///< step 3 from f.posture
   const Model& model_;
   FitOptions options_;
   LaplaceTopology topo_;

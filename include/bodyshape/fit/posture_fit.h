@@ -13,18 +13,15 @@
 namespace bodyshape {
 
 struct PostureFitOptions {
-  /// Default: LM on the accumulated normal equations, measured (bench/posture_fit_bench.cpp) to
-  /// reach the Ceres LM minimum ~10x faster; kLevenbergMarquardt (Ceres) and kLbfgs (the
-  /// paper's quasi-Newton) minimise the same energy.
+  /// E_nn's default: LM on the accumulated normal equations (bench/posture_fit_bench.cpp);
+  /// kLbfgs, the paper's quasi-Newton method, minimises the same energy.
   SolverKind solver = SolverKind::kNormalEquationsLm;
   int max_iterations = 100;          ///< per least-squares solve
   double function_tolerance = 1e-9;  ///< relative decrease of the energy that counts as converged
   /// E_nn: nearest neighbours are re-found this many times at most (ICP outer iterations).
-  /// The paper leaves the stopping rule open. 60 / 1e-5 / 1e-6 m replace session 2's
-  /// 20 / 1e-3 / 1e-4 m: on posed scans the mean distance keeps falling slowly long after it
-  /// changes by less than 0.1 % per step (the template rotates a limb into place over many
-  /// steps), and the looser rule left the posed template 16–27 mm from the truth where the
-  /// longer one reaches 9–17 mm (docs/RESULTS.md, "Session 4").
+  /// The paper leaves the stopping rule open. On posed scans the mean distance keeps falling
+  /// slowly long after it changes by less than 0.1 % per step (the template rotates a limb into
+  /// place over many steps), hence the tight rule (docs/RESULTS.md, "Design decisions").
   int icp_iterations = 60;
   /// E_nn: stop when the mean template-to-scan distance changes by less than this fraction.
   double icp_tolerance = 1e-5;

@@ -14,12 +14,7 @@ class ScanIndex {
   /// Builds the tree over `scan.V`. Normals: scan.N if present, else area-weighted vertex normals
   /// from the faces (a point cloud without normals or faces is rejected: the normal test of the
   /// paper needs them). InvalidInput for an empty or non-finite scan.
-  ///
-  /// `normal_radius` > 0 (metres) replaces every normal by the normalised mean of the normals of
-  /// the scan vertices within that distance: on a noisy scan the face normals scatter (5 mm
-  /// noise on a 5 mm scan turns them by tens of degrees), and the normal-compatibility tests
-  /// and the clothing term's inside/outside of §5.2–5.3 read them vertex by vertex.
-  explicit ScanIndex(const Mesh& scan, double normal_radius = 0);
+  explicit ScanIndex(const Mesh& scan);
   ~ScanIndex();
   ScanIndex(ScanIndex&&) noexcept;
   ScanIndex& operator=(ScanIndex&&) noexcept;

@@ -40,13 +40,10 @@ struct ShapeFitOptions {
   double stage_tolerance = 1e-3;
   /// ICP steps (nearest neighbours re-found) per stage at most.
   int max_icp_iterations_per_stage = 10;
-  /// L-BFGS iterations per ICP step at most. The correspondences change after each step anyway:
-  /// at full resolution 100 cost 3.3× the time of 20 for the same error of T_i to the truth
-  /// (6.94 against 6.97 mm; docs/RESULTS.md, session 6).
+  /// L-BFGS iterations (the paper's quasi-Newton method) per ICP step at most. The
+  /// correspondences change after each step anyway, so longer solves cost time without lowering
+  /// the error of T_i to the truth (docs/RESULTS.md, "Design decisions").
   int max_solver_iterations = 20;
-  /// Levenberg–Marquardt steps per ICP step at most (solver kLevenbergMarquardt; each is one
-  /// preconditioned conjugate-gradient solve, worth many L-BFGS iterations).
-  int max_lm_iterations = 100;
   /// Data and clothing terms only where the angle between the deformed template's outer vertex
   /// normal and the nearest neighbour's scan normal is at most this (radians; paper: 90°).
   double max_normal_angle = 1.5707963267948966;
@@ -61,12 +58,6 @@ struct ShapeFitOptions {
   /// pair is min(d_j, d_k), d_j = neighbourhood_factor × the mean length of the edges at v_j
   /// (shape_neighbourhoods_local). Off = the paper's global d.
   bool local_neighbourhoods = true;
-  /// Use ρ² instead of ρ (not the paper; off by default).
-  bool squared_clothing = false;
-  /// The paper's L-BFGS, or a Gauss–Newton/Levenberg–Marquardt variant on the same energy
-  /// (matrix-free preconditioned conjugate gradients; the clothing kink handled by a quadratic
-  /// majoriser). Both check the true energy decreases.
-  SolverKind solver = SolverKind::kLbfgs;
   /// Called after every stage with its index and final energy.
   std::function<void(int stage, double energy)> progress;
 };
@@ -130,7 +121,6 @@ ShapeCorrespondences shape_correspondences(const Vertices& deformed, const Faces
 
 struct ShapeWeights {
   double data = 1, clothing = 1, smooth = 5;
-  bool squared_clothing = false;
 };
 
 struct ShapeEnergy {

@@ -24,19 +24,17 @@ namespace bodyshape {
 /// The wave front assumed inside one triangle by the local update.
 enum class FrontModel {
   /// Kimmel & Sethian 1998: a planar front through the two known vertices. First order: near a
-  /// point source the front's curvature makes it overestimate by ~h log(r/h). Measured (tests):
-  /// max relative error 5.3 % on a plane grid, 5.6 % on an icosphere at >= 0.2 from the source
-  /// (mean 0.8-0.9 %), about 1.4 edge lengths absolute at 160 edge lengths from the source.
+  /// point source the front's curvature makes it overestimate by ~h log(r/h), a few percent
+  /// relative error (docs/RESULTS.md, "Accuracy of the pieces").
   kPlanar,
   /// A circular front: the point S with |S - X| = d_X, |S - Y| = d_Y is taken as the (unfolded)
   /// source and d_C = |S - C| (Novotni & Klein 2002, "Computing geodesic distances on triangular
   /// meshes"). Each vertex remembers which source's front reached it; the update is used only
   /// when X and Y share it (and subtracts that source's initial distance). Exact on a plane for
   /// a point source (any triangulation), and far more accurate near sources on curved meshes,
-  /// where the 1-2 cm disk descriptors live: measured max relative error 0.74 % on a jittered
-  /// plane, 0.71 % on an icosphere, 0.56 % on an obtuse UV sphere (mean 0.003-0.13 %). Where S
-  /// does not exist or lies outside the corner it falls back to the planar update, then to the
-  /// edge updates; marching order, upwind and causality rules are those of kPlanar.
+  /// where the 1-2 cm disk descriptors live (below 1 % relative error). Where S does not exist
+  /// or lies outside the corner it falls back to the planar update, then to the edge updates;
+  /// marching order, upwind and causality rules are those of kPlanar.
   kPointSource,
 };
 

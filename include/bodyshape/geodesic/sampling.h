@@ -62,9 +62,9 @@ struct AverageGeodesicResult {
 /// sources as nodes and their Voronoi cells as weights, s = Σ_i (n_i / #V) m_i, n_i = vertices
 /// nearest to s_i. This is vertex-weighted like the paper's definition (not area-weighted: on a
 /// registered mesh every vertex is a corresponding body point, so the vertex mean is what stays
-/// comparable across the database). Measured against the exact all-pairs mean of the same
-/// marching distances: 0.035 % off with 16 sources on an icosphere, 0.3 % with 64 sources on a
-/// plane of strongly uneven density (where the unweighted source mean is 6.5 % off).
+/// comparable across the database). The Voronoi weights keep the estimate within a fraction of
+/// a percent of the exact all-pairs mean even where the vertex density is strongly uneven and
+/// an unweighted source mean is several percent off (tests/geodesic/sampling_test.cpp).
 /// The k full marches run in parallel (one FastMarching copy per thread).
 AverageGeodesicResult average_geodesic_distance(FastMarching& fm,
                                                 const AverageGeodesicOptions& options = {});

@@ -1,4 +1,4 @@
-// Locating, verifying and downloading the MakeHuman CC0 assets (issue 2, item 3; docs/ASSETS.md).
+// Locating, verifying and downloading the MakeHuman CC0 assets (docs/ASSETS.md).
 //
 // The assets are never part of the repository. The project carries two plain lists instead,
 // data/makehuman/MANIFEST.tsv (local path, origin repository, pinned commit, path there) and

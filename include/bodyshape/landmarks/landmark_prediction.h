@@ -12,12 +12,8 @@ namespace bodyshape {
 struct LandmarkPredictionOptions {
   int labels = 200;  ///< label set size per landmark (paper §5.1: 200)
   /// Sources of the frame's canonical form (DESIGN §4: a few hundred). Its cost is one full
-  /// fast march per source, about half of a prediction at 300; fewer sources are proportionally
-  /// cheaper. Measured (LandmarkModel.TrueLandmarksRankHighOnHeldOutSubjects, model trained with
-  /// 150, 1605-vertex proxy squat): mean tracking error 14.4 / 13.3 / 13.1 / 13.1 / 14.0 mm with
-  /// 300 / 150 / 100 / 50 / 25 sources at prediction. With the default potentials below, on
-  /// `bench fit`'s 31-frame squat: 14.9 / 14.7 / 14.9 mm and 1.60 / 1.11 / 0.74 s per frame
-  /// with 100 / 50 / 25 (docs/RESULTS.md, session 6).
+  /// fast march per source; the tracking error is flat from 300 down to 25 sources
+  /// (docs/RESULTS.md, "Landmark prediction"), so 50 keep a margin at a sixth of the cost.
   int canonical_landmarks = 50;
   std::uint64_t seed = 0;
   /// Frames whose mean edge is longer (metres) are Loop-subdivided for the node descriptors, as
@@ -31,14 +27,11 @@ struct LandmarkPredictionOptions {
   /// extrapolation of the previous frames' fitted landmarks). A weight of 0 skips that
   /// potential's computation (the disk descriptors, or the canonical form).
   ///
-  /// Measured on `bench fit`'s 31-frame squat (proxy model, 5 mm scans; docs/RESULTS.md,
-  /// "Landmark prediction, session 5"): the paper's potentials err 24.8 mm, the descriptor
-  /// potentials alone 26.6 mm, against 14.1 mm for the motion prior alone. The 20-D descriptor
-  /// Gaussians, trained on a few dozen template meshes, are sharp and biased on scans (the
-  /// scanner's smoothing changes the small disks): they pull landmarks off by centimetres.
-  /// Hence the defaults: no node potentials (0, which also saves their 3.7 s per frame), the
-  /// canonical-form edge potentials tempered to 0.3 as a structural prior, and a 1 cm motion
-  /// prior (15.0 mm).
+  /// The 20-D descriptor Gaussians, trained on registered template meshes, are sharp and biased
+  /// on scans (the scanner's smoothing changes the small disks) and pull landmarks off by
+  /// centimetres. Hence the defaults: no node potentials (which also saves computing the
+  /// descriptors), the canonical-form edge potentials tempered to 0.3 as a structural prior, and
+  /// a 1 cm motion prior (docs/RESULTS.md, "Landmark prediction").
   double node_weight = 0;
   double edge_weight = 0.3;
   double motion_sigma = 0.01;  ///< metres; 0 = no motion prior

@@ -98,10 +98,10 @@ ScanMeasureResult measure_scan(const Mesh& scan, const ScanLevels& levels,
 
 struct RiggedTemplate;
 
-/// A body in the template topology in any posture, brought to the standard posture (DESIGN §10,
-/// issue "measurements"): the template's 17-bone posture is fitted to the body with the known
-/// vertex correspondence (least squares over all vertices, fit/posture_fit.h), then every
-/// vertex is un-posed by inverting its blended skinning matrix, v = (Σ_k w_k B_k)⁻¹ v'.
+/// A body in the template topology in any posture, brought to the standard posture (DESIGN §10):
+/// the template's 17-bone posture is fitted to the body with the known vertex correspondence
+/// (least squares over all vertices, fit/posture_fit.h), then every vertex is un-posed by
+/// inverting its blended skinning matrix, v = (Σ_k w_k B_k)⁻¹ v'.
 struct UnposeResult {
   Vertices V;           ///< the body in the standard posture
   double fit_rms = 0;   ///< RMS distance of the posed template to the body, metres
@@ -114,7 +114,7 @@ UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t);
 // Why not the 17-bone skinning for MakeHuman-posed bodies: the synthetic bodies are posed with
 // the full 163-bone MakeHuman skeleton (spine05…spine01 bend smoothly, clavicle, breast, pelvis
 // and upperleg bones deform the torso), which the collapsed 17-bone skinning cannot represent;
-// un-posing through it left the chest girth up to 65 mm off over 5 CC0 poses. With the rig's own
+// un-posing through it leaves the chest girth up to 65 mm off over 5 CC0 poses. With the rig's own
 // weights the skinning is exactly the generator's, so un-posing is exact once the 163 bone
 // transforms are known. They are not determined by the posed body alone: for every choice of
 // bone transforms, inverting the skinning gives *some* rest body (which is why re-rigging and
@@ -128,9 +128,9 @@ UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t);
 // the fitted transforms, v = (Σ_k w_k B_k)⁻¹ v'. Joint positions are never needed: with free
 // per-bone rigid motions, the joints only parametrise B_k.
 //
-// Rejected alternative (brief of the measurements issue): the posture from joints regressed on
-// the posed body gives each bone's swing but not its twist, and regressed joints are ~5 mm off
-// (joint regressor held-out error), which moves whole body parts in the un-posed body.
+// Rejected alternative: the posture from joints regressed on the posed body gives each bone's
+// swing but not its twist, and regressed joints are ~5 mm off (joint regressor held-out error),
+// which moves whole body parts in the un-posed body.
 
 class BodyFactory;
 

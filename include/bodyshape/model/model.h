@@ -1,8 +1,8 @@
-// The trained model (issue 4, item 5): everything fitting needs, learned once from a database —
-// the rigged template T (paper §5.2), the joint regressor (DESIGN §3), the posture-invariant
-// shape space S (paper §4.2), the landmark Markov network (paper §4.1) and the measurement
-// template (DESIGN §10) — and its file format, one .npz (a zip of .npy arrays that numpy.load
-// opens) with a meta.json member. Every array is documented in docs/MODEL.md.
+// The trained model: everything fitting needs, learned once from a database — the rigged
+// template T (paper §5.2), the joint regressor (DESIGN §3), the posture-invariant shape space S
+// (paper §4.2), the landmark Markov network (paper §4.1) and the measurement template
+// (DESIGN §10) — and its file format, one .npz (a zip of .npy arrays that numpy.load opens) with
+// a meta.json member. Every array is documented in docs/MODEL.md.
 #pragma once
 
 #include <filesystem>

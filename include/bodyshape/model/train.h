@@ -1,5 +1,5 @@
-// Training the whole model from a database (issue 4, items 4–5): read the meshes, build the
-// rigged template, the shape space and the landmark model, in that order, timing every stage.
+// Training the whole model from a database: read the meshes, build the rigged template, the
+// shape space and the landmark model, in that order, timing every stage.
 #pragma once
 
 #include <array>
@@ -43,9 +43,8 @@ TopologyData topology_data(const BodyFactory& factory, const std::string& topolo
 /// Skinning weights of the template (paper §5.2): the MakeHuman collapsed asset weights in the
 /// database's topology (DESIGN §3), or bone heat (Baran & Popović 2007, skeleton/bone_heat.h)
 /// computed on the trained template and its regressed skeleton — the method for templates
-/// without asset weights. Measured on held-out MakeHuman-posed bodies (tests/skeleton/
-/// bone_heat_test.cpp, 2026-12-12): asset weights fit with 1.15 mm mean vertex error, bone heat
-/// with 4.42 mm (full resolution), so the assets are the default for MakeHuman databases.
+/// without asset weights. The assets are the default for MakeHuman databases: they pose held-out
+/// MakeHuman bodies more closely (tests/skeleton/bone_heat_test.cpp; docs/RESULTS.md).
 enum class WeightsMethod { kAssets, kBoneHeat };
 WeightsMethod parse_weights_method(const std::string& name);
 /// "makehuman-assets" or "bone-heat" (the name recorded in a model's training provenance).

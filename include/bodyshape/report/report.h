@@ -1,7 +1,7 @@
-// One self-contained HTML page per evaluation or fit (issue 6, item 4): the plots, tables and
-// renders of a folder written by `bodyshape eval` or `bodyshape fit`, opening in a browser
-// offline. Nothing on the page refers outside it: CSS is inline, plots and pictures are data:
-// URIs (SVG and PNG base64-encoded), and there is no script.
+// One self-contained HTML page per evaluation or fit: the plots, tables and renders of a folder
+// written by `bodyshape eval` or `bodyshape fit`, opening in a browser offline. Nothing on the
+// page refers outside it: CSS is inline, plots and pictures are data: URIs (SVG and PNG
+// base64-encoded), and there is no script.
 #pragma once
 
 #include <filesystem>

@@ -13,8 +13,7 @@
 // translation invariant) and to rotations (frames rotate with the mesh). Both are harmless for the
 // quasi-Newton method: every gradient sums to zero over the vertices, so no step moves the
 // centroid, and the rotation is the one of the start mesh (that is how the posture is kept).
-// The result is nevertheless re-centred on the start's centroid exactly. The fixed-frame linear
-// solver (below) removes the translation null space with a tiny proximal term μ‖v − v_prev‖².
+// The result is nevertheless re-centred on the start's centroid exactly.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,25 +32,6 @@ namespace bodyshape {
 double human_energy(const Vertices& V, const LaplaceTopology& topo, const Vertices& omega,
                     Vertices* gradient = nullptr);
 
-/// Measured (tests/shape_space, bench/shape_space_bench.cpp): on small synthetic meshes the
-/// fixed-frame solve reaches E_human ≈ 1e-23 in ~0.02 s where L-BFGS needs ~1000 iterations, but
-/// on the 13 380-vertex MakeHuman body it is unstable (the frozen-frame map is expansive at
-/// small high-curvature features: fingers, toes, ears) and stalls after 3–5 iterations, while
-/// L-BFGS from T_i converges (noisy start: 0.30 → 0.02 mm). Hence the paper's quasi-Newton stays
-/// the default.
-enum class ReconstructionMethod {
-  /// Paper §5.4: L-BFGS on E_human with the exact gradient, started from T_i.
-  QuasiNewton,
-  /// Fixed-frame iterations only: with the frames frozen at the current v, E_human is the linear
-  /// least-squares problem ‖L v − δ(ω, f)‖², solved with one sparse Cholesky factorisation of
-  /// LᵀL + μI (the factor does not depend on v: it is computed once); then the frames are
-  /// updated and the solve repeated.
-  FixedFrame,
-  /// The two-stage scheme of Wuhrer, Shu & Xi 2012 that the paper cites (§5.4): fixed-frame
-  /// iterations to get close, then L-BFGS on the full E_human.
-  FixedFrameThenQuasiNewton,
-};
-
 enum class ReconstructionStatus {
   Converged,         ///< gradient or energy-change tolerance reached
   MaxIterations,     ///< the iteration limit was reached first
@@ -61,8 +41,7 @@ enum class ReconstructionStatus {
 const char* to_string(ReconstructionStatus status);
 
 struct ReconstructionOptions {
-  ReconstructionMethod method = ReconstructionMethod::QuasiNewton;  ///< paper §5.4
-  /// L-BFGS: maximum iterations.
+  /// L-BFGS (paper §5.4: quasi-Newton from T_i): maximum iterations.
   int max_iterations = 2000;
   /// L-BFGS: number of correction pairs kept (LBFGS++ `m`).
   int history = 10;
@@ -72,19 +51,12 @@ struct ReconstructionOptions {
   /// 10 iterations (0 disables the test). This is the test that ends a minimisation whose
   /// minimum is not zero (ω from a point of the shape space rather than from a mesh).
   double energy_tolerance = 1e-12;
-  /// Fixed-frame iterations: maximum outer iterations, and stop when E_human decreases by less
-  /// than fixed_frame_tolerance (relative) in one iteration.
-  int max_fixed_frame_iterations = 50;
-  double fixed_frame_tolerance = 1e-4;
-  /// Proximal weight μ (relative to the mean diagonal of LᵀL) that fixes the translation null
-  /// space of the fixed-frame system; small enough not to bias the solution.
-  double proximal_weight = 1e-9;
 
   /// Posture anchor (not in the paper): L-BFGS minimises E_human(V) + λ Σ_k ‖(A V)_k − (A V₀)_k‖²
   /// with V₀ the start, A the rows of `anchor` (not owned; null = the paper's E_human alone)
   /// and λ = anchor_weight. Both terms are in m² and, for rows that average over regions of
   /// the surface, roughly independent of the resolution (E_human sums #V squared residuals of
-  /// size ∝ edge length). The fixed-frame iterations ignore it.
+  /// size ∝ edge length).
   const Eigen::SparseMatrix<double, Eigen::RowMajor>* anchor = nullptr;
   double anchor_weight = 0;
 
@@ -98,15 +70,14 @@ struct ReconstructionOptions {
 struct ReconstructionResult {
   Vertices V;  ///< #V by 3 reconstructed vertices (metres)
   ReconstructionStatus status = ReconstructionStatus::Converged;
-  int iterations = 0;              ///< L-BFGS iterations (a run ending in a failed line search
-                                   ///< counts one; see `evaluations`)
-  int evaluations = 0;             ///< evaluations of E_human and its gradient by L-BFGS
-  int fixed_frame_iterations = 0;  ///< outer fixed-frame iterations
-  double initial_energy = 0;       ///< E_human at the start mesh, m²
-  double final_energy = 0;         ///< E_human at the result before scaling, m²
-  double scale_factor = 1;         ///< factor applied about the centroid (1 if not scaled)
-  double seconds = 0;              ///< wall time
-  std::string message;             ///< one line: method, status, energies
+  int iterations = 0;         ///< L-BFGS iterations (a run ending in a failed line search
+                              ///< counts one; see `evaluations`)
+  int evaluations = 0;        ///< evaluations of E_human and its gradient by L-BFGS
+  double initial_energy = 0;  ///< E_human at the start mesh, m²
+  double final_energy = 0;    ///< E_human at the result before scaling, m²
+  double scale_factor = 1;    ///< factor applied about the centroid (1 if not scaled)
+  double seconds = 0;         ///< wall time
+  std::string message;        ///< one line: method, status, energies
 };
 
 /// Deforms `start` (#V by 3, the mesh T_i in the topology `topo`) so that its localised Laplace

@@ -76,9 +76,9 @@ SscapeModel train_sscape(const std::vector<Vertices>& standard_meshes, const Fac
 /// The landmark stage's solver settings: the paper's L-BFGS (§6). E_lnd has 14 landmarks for 55
 /// posture parameters, so it is underdetermined (twists about bone axes, bones without
 /// landmarks); Levenberg–Marquardt with Ceres' diagonal scaling takes large steps along the
-/// nearly flat directions there (measured: bone rotations of up to 2.8 rad on a subject standing
-/// in the standard posture, mean vertex error 75 mm after E_lnd, 33 mm after E_nn), while
-/// L-BFGS started at the similarity stays near it along them (23 mm, then 5.7 mm).
+/// nearly flat directions there (bone rotations of up to 2.8 rad on a subject standing in the
+/// standard posture), while L-BFGS started at the similarity stays near it along them
+/// (docs/RESULTS.md, S-SCAPE baseline).
 inline PostureFitOptions default_landmark_posture_options() {
   PostureFitOptions o;
   o.solver = SolverKind::kLbfgs;

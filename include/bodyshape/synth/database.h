@@ -1,7 +1,6 @@
-// The training-database generator (issue "Foundation", DESIGN §8): registered meshes of many
-// subjects in many postures, all in one topology, with their shape parameters and joints —
-// what the paper trains on (the MPI database: 520 meshes of over 100 subjects, up to 35
-// postures per subject, §6).
+// The training-database generator (DESIGN §8): registered meshes of many subjects in many
+// postures, all in one topology, with their shape parameters and joints — what the paper trains
+// on (the MPI database: 520 meshes of over 100 subjects, up to 35 postures per subject, §6).
 #pragma once
 
 #include <cstdint>

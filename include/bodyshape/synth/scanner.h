@@ -133,7 +133,7 @@ Mesh fuse_depth_maps(const std::vector<DepthMap>& maps, const ScannerOptions& op
 /// The whole scanner: cameras around the bounding box of all meshes, depth maps, fusion.
 ScanResult scan(const std::vector<Mesh>& meshes, const ScannerOptions& options = {});
 
-// --- Checks shared with the synthetic-data tests (issue 3) ---
+// --- Checks shared with the synthetic-data tests ---
 
 /// Per point, the distance to the closest point of `surface` (m), signed by the side: positive
 /// where the point lies on the side the surface's normal points to (outside), negative behind

@@ -1,0 +1,145 @@
+#include "bodyshape/fit/quality.h"
+
+#include <algorithm>
+#include <sstream>
+
+#include "bodyshape/core/error.h"
+#include "bodyshape/measure/measurements.h"
+#include "bodyshape/skeleton/skinning.h"
+
+namespace bodyshape {
+
+namespace {
+
+constexpr int kSternum = 1, kCrotch = 3, kAcromionL = 4, kAcromionR = 5;
+
+std::string mm(double metres) {
+  std::ostringstream s;
+  s.precision(3);
+  s << metres * 1000 << " mm";
+  return s.str();
+}
+
+}  // namespace
+
+bool landmarks_mirrored(const LandmarkPositions& l, const ScanIndex& scan) {
+  const Eigen::Vector3d across = (l.row(kAcromionL) - l.row(kAcromionR)).transpose();
+  const Eigen::Vector3d up = (l.row(kSternum) - l.row(kCrotch)).transpose();
+  const Eigen::Vector3d front = across.cross(up);
+  // The outer normal there, averaged over the nearest scan vertices against scanner noise.
+  std::vector<int> near;
+  std::vector<double> d2;
+  scan.k_nearest(l.row(kSternum).transpose(), 32, near, d2);
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int j : near) n += scan.N().row(j).transpose();
+  return front.dot(n) < 0;
+}
+
+std::vector<std::string> FitQuality::warnings() const {
+  std::vector<std::string> w;
+  if (shape_bounded)
+    w.push_back(
+        "the shape estimate lies outside 3 standard deviations of the shape space and "
+        "was moved onto the bound: an unusual body, or clothes the fit took for body");
+  if (spread_flag)
+    w.push_back("the frames disagree on the " + spread_measurement + " by " +
+                mm(measurement_spread) + " (un-skinned frame bodies)");
+  if (outside_flag)
+    w.push_back(std::to_string(static_cast<int>(outside_share * 100 + 0.5)) +
+                " % of the body lies outside the scan of frame " + std::to_string(outside_frame) +
+                " (clothes cannot make the body larger than the scan)");
+  if (landmark_flag)
+    w.push_back("the fitted landmarks of frame " + std::to_string(landmark_frame) + " are " +
+                mm(landmark_distance) + " from the given or predicted ones on average");
+  for (int f : mirrored_frames)
+    w.push_back("the given landmarks of frame " + std::to_string(f) +
+                " look mirrored (left and right swapped): check the landmark file");
+  return w;
+}
+
+nlohmann::json quality_json(const FitQuality& q, const QualityThresholds& th) {
+  return {{"flags",
+           {{"shape_bounded", q.shape_bounded},
+            {"measurements_disagree", q.spread_flag},
+            {"body_outside_scan", q.outside_flag},
+            {"landmarks_far", q.landmark_flag},
+            {"landmarks_mirrored", !q.mirrored_frames.empty()}}},
+          {"values",
+           {{"measurement_spread", q.measurement_spread},
+            {"spread_measurement", q.spread_measurement},
+            {"outside_share", q.outside_share},
+            {"outside_frame", q.outside_frame},
+            {"landmark_distance", q.landmark_distance},
+            {"landmark_frame", q.landmark_frame},
+            {"mirrored_frames", q.mirrored_frames}}},
+          {"thresholds",
+           {{"measurement_spread", th.measurement_spread},
+            {"outside_distance", th.outside_distance},
+            {"outside_share", th.outside_share},
+            {"landmark_distance", th.landmark_distance}}},
+          {"warnings", q.warnings()}};
+}
+
+FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector<Mesh>& scans,
+                      const QualityThresholds& th) {
+  if (scans.size() != run.frames.size())
+    throw InvalidInput("assess_fit: " + std::to_string(run.frames.size()) + " frames but " +
+                       std::to_string(scans.size()) + " scans");
+  const Model& model = fitter.model();
+  FitQuality q;
+  q.shape_bounded = run.shape.bounded;
+  std::array<double, 4> lo{1e9, 1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9, -1e9};
+  int measured = 0;
+  for (const FrameFit& f : run.frames) {
+    const ScanIndex scan(scans[static_cast<size_t>(f.index)]);
+    if (f.landmarks_given && landmarks_mirrored(f.landmarks, scan))
+      q.mirrored_frames.push_back(f.index);
+    if (!f.ok || f.body.rows() == 0) continue;
+    // Share of the body outside the scan, along the scan's outer normals.
+    std::vector<int> nn;
+    std::vector<double> d2;
+    scan.nearest(f.body, nn, d2);
+    int outside = 0;
+    for (Eigen::Index i = 0; i < f.body.rows(); ++i) {
+      const auto j = static_cast<Eigen::Index>(nn[static_cast<size_t>(i)]);
+      if (scan.N().row(j).dot(f.body.row(i) - scan.V().row(j)) > th.outside_distance) ++outside;
+    }
+    const double share = static_cast<double>(outside) / static_cast<double>(f.body.rows());
+    if (share > q.outside_share) {
+      q.outside_share = share;
+      q.outside_frame = f.index;
+    }
+    const double lm = (f.fitted_landmarks - f.landmarks).rowwise().norm().mean();
+    if (lm > q.landmark_distance) {
+      q.landmark_distance = lm;
+      q.landmark_frame = f.index;
+    }
+    // The frame body in the standard posture (root transform, scale included, removed; the
+    // scale put back) and its measurements.
+    Vertices standard = unskin_vertices(f.body, model.rigged.weights,
+                                        bone_transforms(model.rigged.skeleton, f.posture));
+    standard *= f.posture.scale;
+    const Measurements m = measure_standard_posture(standard, model.measurement);
+    const std::array<double, 4> v{m.height, m.chest, m.waist, m.hip};
+    for (size_t k = 0; k < 4; ++k) {
+      lo[k] = std::min(lo[k], v[k]);
+      hi[k] = std::max(hi[k], v[k]);
+    }
+    ++measured;
+  }
+  constexpr const char* kNames[4] = {"height", "chest", "waist", "hip"};
+  if (measured > 1) {
+    for (size_t k = 0; k < 4; ++k) {
+      if (hi[k] - lo[k] > q.measurement_spread) {
+        q.measurement_spread = hi[k] - lo[k];
+        q.spread_measurement = kNames[k];
+      }
+    }
+  }
+  q.spread_flag = q.measurement_spread > th.measurement_spread;
+  q.outside_flag = q.outside_share > th.outside_share;
+  q.landmark_flag = q.landmark_distance > th.landmark_distance;
+  return q;
+}
+
+}  // namespace bodyshape
