@@ -149,7 +149,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       base = fit_sscape_scans(*sscape, scans, {set.landmarks.front()});
     }
 
-    // Accuracy against the generator's truth (issue 5's tracking checks): per frame the mean
+    // Accuracy against the generator's truth (the tracking checks): per frame the mean
     // distance of the step-1 landmarks and of the fitted T_i's landmark vertices to the true
     // landmarks (frames 2..n), and of the body's vertices to the true body's; drift = the
     // largest |e(i) − e(n+1−i)| (the squat is symmetric about its middle frame).

@@ -27,6 +27,19 @@ bool finite(const Posture& p) {
   return to_vector(p).allFinite();
 }
 
+// Runs a frame's steps: bad input throws on; a numerical breakdown inside a solver fails the
+// frame with its reason (the sequence goes on).
+template <typename Steps>
+void guarded(FrameFit& f, Steps&& steps) {
+  try {
+    steps();
+  } catch (const InvalidInput&) {
+    throw;
+  } catch (const std::exception& e) {
+    f.failure = e.what();
+  }
+}
+
 }  // namespace
 
 FitMode parse_fit_mode(const std::string& name) {
@@ -175,13 +188,7 @@ FrameFit Fitter::fit_frame_from_posture(const Mesh& scan, int index, const Postu
   f.posture_summary = "given";
   const Mesh filtered = filter(scan);
   const ScanIndex tree(options_.scan_smoothing_iterations > 0 ? filtered : scan);
-  try {
-    shape_step(tree, f);
-  } catch (const InvalidInput&) {
-    throw;
-  } catch (const std::exception& e) {
-    f.failure = e.what();
-  }
+  guarded(f, [&] { shape_step(tree, f); });
   return f;
 }
 
@@ -215,7 +222,7 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   }
   f.seconds.landmarks = since(t0);
 
-  try {
+  guarded(f, [&] {
     // Step 2 (paper §5.2): E_lnd from the previous frame's posture (frame 1 and static scans:
     // the closed-form similarity of DESIGN §6), then E_nn.
     t0 = Clock::now();
@@ -232,16 +239,11 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     if (lnd.status == SolverStatus::kFailed || nn.status == SolverStatus::kFailed ||
         !finite(f.posture)) {
       f.failure = "posture fitting failed (" + f.posture_summary + ")";
-      return f;
+      return;
     }
 
     shape_step(tree, f);
-  } catch (const InvalidInput&) {
-    throw;
-  } catch (const std::exception& e) {
-    // A numerical breakdown inside a solver: the frame fails, the sequence goes on.
-    f.failure = e.what();
-  }
+  });
   return f;
 }
 
@@ -333,25 +335,6 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     wsum += weight(k);
   }
   start = wsum > 0 ? Vertices(start / wsum) : model_.rigged.V;
-  // The fitted postures bend the template's skeleton, whose proportions are not the subject's:
-  // un-skinning by them distorts the body. Refinement: rig the current standard-posture body
-  // (joints from the model's regressor), fit its posture to each restricted frame body with the
-  // known vertex correspondence, and un-skin by that posture about the body's own joints.
-  std::vector<int> all(static_cast<size_t>(start.rows()));
-  std::iota(all.begin(), all.end(), 0);
-  for (int it = 0; it < options_.unpose_refinements; ++it) {
-    RiggedTemplate own = model_.rigged;
-    own.V = start;
-    own.skeleton = model_.joint_regressor.apply(start);
-    Vertices next = Vertices::Zero(start.rows(), 3);
-    for (size_t k = 0; k < est.frames.size(); ++k) {
-      const Vertices& body = frames[static_cast<size_t>(est.frames[k])].body;
-      const Posture p = fit_posture_to_points(own, all, body, posture(k), options_.posture).posture;
-      Vertices u = unskin_vertices(body, own.weights, bone_transforms(own.skeleton, p));
-      next += weight(k) * u;
-    }
-    start = next / wsum;
-  }
   est.body_standard = reconstruct_from_coordinates(start, topo_, omega, rec).V;
   est.skeleton = model_.joint_regressor.apply(est.body_standard);
   est.measurements = measure_standard_posture(est.body_standard, model_.measurement);

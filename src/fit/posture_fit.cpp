@@ -235,7 +235,7 @@ double energy(const PointProblem& p, const PostureVector& x) {
 // damping follows Ceres' LM strategy (Nielsen's update of μ = 1/radius, initial radius 1e4,
 // diagonal D = diag(JᵀJ) clamped to [1e-6, 1e32], steps kept when the actual decrease is at
 // least 1e-3 of the predicted one), and the stopping rules are Ceres' function, gradient and
-// parameter tolerances, so both find the same minimum; only the linear algebra differs.
+// parameter tolerances; only the linear algebra differs (JᵀJ accumulated, never J).
 void solve_normal_equations(const PointProblem& problem, PostureVector& x,
                             const PostureFitOptions& o, int max_iterations,
                             PostureFitResult& result) {

@@ -1,13 +1,13 @@
-// Issue 5's accuracy checks ("Checks", items 1 and 2) on generated held-out subjects with
-// ground truth from the generator (fixed seeds; the subjects are drawn from their own seeds, not
-// from the training database's seed 11):
-//   1. minimal clothing, one frame, true landmarks, full resolution: the estimated body's
-//      vertices within 1 cm (mean) of the true body's corresponding vertices (disabled by
-//      default: minutes on the shared machine; the same check on the proxy model runs);
+// The fitting accuracy checks on generated held-out subjects with ground truth from the
+// generator (fixed seeds; the subjects are drawn from their own seeds, not from the training
+// database's seed 11):
+//   1. minimal clothing, one frame, true landmarks, full resolution and proxy: the estimated
+//      body's vertices within 1 cm (mean) of the true body's corresponding vertices;
 //   2. dressed, 5 postures fitted jointly (postures mode, true landmarks per scan): the joint
 //      estimate's measurements spread less than the single-scan estimates' (definitions at the
-//      test), and height within 2 cm of the truth (disabled: fails, see there).
-// Numbers in docs/RESULTS.md, "Fitting accuracy checks (session 3)".
+//      test), and height within 2 cm of the truth;
+//   3. the 31-frame squat: tracking, drift and noise.
+// Numbers in docs/RESULTS.md, "Fitting accuracy checks" and "Squat tracking and noise".
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -79,10 +79,8 @@ void check_bare_one_frame(const Model& model) {
   EXPECT_LE(body, 0.010);
 }
 
-// The issue's check, at full resolution (the hm08 body, 13380 vertices; the 8-subject model of
-// full_test_model()). Measured 2026-12-13 (session 4): 6.39 mm, 40 s for the whole test with
-// the model trained (shape fit 18.7 s); it was disabled while the standard-posture body took
-// 2000 E_human iterations from the template (minutes here).
+// Check 1 at full resolution (the hm08 body, 13380 vertices; the 8-subject model of
+// full_test_model()).
 TEST(FitAccuracy, BareBodyOneFrameFullResolutionWithinOneCentimetre) {
   const Model& model = testing::full_test_model();
   ASSERT_EQ(model.num_vertices(), 13380);
@@ -238,20 +236,16 @@ TEST(FitAccuracy, DressedFivePosturesJointFitSpreadsLessThanSingleScans) {
     EXPECT_LT(sj.sd, ss.sd) << kMeasurementNames[q];
     // The joint estimate lies within the single-scan scatter around the single scans' mean: it
     // pools the scans, it cannot remove the bias they share (the suit inflates chest and waist
-    // in every scan). Until session 5 this compared |joint error| with the single scans' rms
-    // error; with the scan filter the waist's shared bias alone (+44 mm of +48) decided it.
+    // in every scan), so |joint error| against the single scans' rms error would test the bias.
     double mean_single = 0;
     for (double x : s) mean_single += x / static_cast<double>(s.size());
     EXPECT_LT(std::abs(measurement(d.joint, q) - mean_single), ss.sd) << kMeasurementNames[q];
   }
 }
 
-// The issue's "height within 2 cm of the truth". With s from the posed frames
-// (ScaleSource::kPosedFrames) it failed at −64 mm: s (average geodesic distance) is not posture
-// invariant, the true posed bodies' s is 1–4.5 % below the standard posture's. With s of the
-// frames un-skinned to the standard posture, measured −16.7 mm; with the standard-posture body
-// started from the un-skinned frame bodies too (the defaults), −4.2 mm (docs/RESULTS.md,
-// session 4).
+// Check 2's "height within 2 cm of the truth". s (average geodesic distance) is not posture
+// invariant, so it is taken from the frames un-skinned to the standard posture, and so is the
+// start of the standard-posture body (DESIGN §5; docs/RESULTS.md, "Design decisions").
 TEST(FitAccuracy, DressedFivePosturesJointlyHeightWithinTwoCentimetres) {
   const DressedFits& d = dressed_fits();
   EXPECT_NEAR(d.joint.height, d.truth.height, 0.02);
@@ -339,11 +333,8 @@ const SquatErrors& clean_squat() {
 // "Every frame tracked; predicted landmarks within 3 cm of the truth on average; no drift (the
 // error of frame i and frame 32−i differ by at most 3 mm)". Asserted here: every frame tracked,
 // the step-1 predictions within 3 cm, the fitted body's landmarks within 3 cm and without drift,
-// and no drift of the paper's error (the distance to the scan, §6.3). Measured 2026-12-13
-// (session 5, default prediction potentials): predictions 13.5 mm (the paper's potentials:
-// 30.6 mm), fitted landmarks 7.4 mm (drift 2.7 mm), distance to the scan 4.5 mm (drift 0.6 mm);
-// the true body's error 9.2 mm (drift 2.1 mm, printed). The drift of the predictions is the
-// next test.
+// and no drift of the paper's error (the distance to the scan, §6.3). The true body's error is
+// printed. The drift of the predictions is the next test.
 TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDrift) {
   const SquatErrors& e = clean_squat();
   print_squat("clean", e);
@@ -355,10 +346,9 @@ TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDrift) {
   EXPECT_LE(drift(e.to_scan), 0.003);
 }
 
-// The drift check applied to the step-1 predictions themselves. Fails (measured 2026-12-13,
-// session 5: 4.4 mm; the predictions err 24 mm at the deepest frames 15–18, where the motion
-// turns and the constant-velocity extrapolation overshoots, against 18–20 mm at their mirror
-// frames 14–17), so disabled; run with
+// The drift check applied to the step-1 predictions themselves. It fails (docs/RESULTS.md,
+// "Squat tracking and noise": the predictions err most at the deepest frames, where the motion
+// turns and the constant-velocity extrapolation overshoots), so it is disabled; run with
 //   build/bodyshape_tests --gtest_also_run_disabled_tests --gtest_filter='FitAccuracy.*Squat*'
 TEST(FitAccuracy, DISABLED_SquatThirtyOneFramesPredictedLandmarksDoNotDrift) {
   const SquatErrors& e = clean_squat();
@@ -389,7 +379,7 @@ NoiseOptions e3_noise(bool gaussian, bool outliers, bool holes, std::uint64_t se
 
 // The three corruptions at once on every frame: one more 31-frame fit (about 2.5 minutes).
 // Without the scan filter (FitOptions::scan_smoothing_iterations = 0, the paper) the Gaussian
-// noise alone raised the error to the truth by 107 % (measured 2026-12-13, session 5).
+// noise alone doubles the error to the truth (docs/RESULTS.md, "Scan noise").
 TEST(FitAccuracy, SquatThirtyOneFramesNoiseOutliersAndHolesRaiseTheErrorByAtMostHalf) {
   expect_at_most_half_worse("noise + outliers + holes",
                             fit_squat(e3_noise(true, true, true, 12300)), clean_squat());

@@ -1,5 +1,5 @@
 // The S-SCAPE baseline's model file, its training from a database on the main method's template
-// stage, and `bodyshape train|inspect|fit --method sscape` (issue 6, item 1; DESIGN §7).
+// stage, and `bodyshape train|inspect|fit --method sscape` (DESIGN §7).
 #include "bodyshape/model/sscape_model.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Plots of the evaluation (issue 6, item 2): line plots (optionally with error bars) and bar
+// Plots of the evaluation: line plots (optionally with error bars) and bar
 // charts with error bars, drawn by gnuplot (Debian package gnuplot-nox). For every plot NAME the
 // writer leaves, in the output folder, the data (NAME.dat), the gnuplot script that draws it
 // (NAME.gp: `cd DIR && gnuplot NAME.gp` redraws both pictures) and the pictures NAME.svg and

@@ -83,9 +83,6 @@ struct FitOptions {
   /// (0 = the paper's E_human alone; DESIGN §5).
   RestrictionOptions restriction = default_restriction();
   ScaleSource scale_source = ScaleSource::kUnposedFrames;
-  /// Refinements of the un-skinning that starts the standard-posture body (restrict()): 0 = by
-  /// the fitted template postures only.
-  int unpose_refinements = 0;
   /// Sources of the average geodesic distance s of a mesh (farthest-point samples).
   int scale_sources = 64;
   /// Taubin λ|μ pairs (mesh/smoothing.h) applied to every scan before steps 1–3; 0 = the raw

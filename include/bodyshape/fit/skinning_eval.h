@@ -1,4 +1,4 @@
-// How well a set of skinning weights explains posed bodies (issue #4: the template's default
+// How well a set of skinning weights explains posed bodies (the template's default
 // weights — MakeHuman's collapsed asset weights or bone heat — are "whichever fits better on
 // held-out data"). The 17-bone linear blend skinning of the template (paper §5.2) is fitted to
 // each posed mesh by known correspondences, so what remains is the error of the skinning model

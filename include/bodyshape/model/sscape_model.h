@@ -1,4 +1,4 @@
-// The S-SCAPE baseline's model file and training from a database (DESIGN §7; issue 6, item 1):
+// The S-SCAPE baseline's model file and training from a database (DESIGN §7):
 // the PCA of standard-posture vertex positions (sscape/sscape.h) trained on the same subjects,
 // with the same joint regressor, skinning weights, landmark vertices and measurement template as
 // the main method's model (train_model), so that both methods compare on identical work. The
