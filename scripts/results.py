@@ -580,20 +580,27 @@ def render_budget(ctx):
         out += [wrap("Protocol: " + m["protocol"] + "."), ""]
     rows = m.get("rows")
     if isinstance(rows, dict) and rows:
-        for pop, r in rows.items():
+        # bare and the three garments pooled ("dressed").
+        shown = [p for p in ("bare", "dressed") if p in rows] or list(rows)
+        for pop in shown:
+            r = rows[pop]
             names = [n for n in (m.get("row_names") or list(r)) if n in r]
             trs = []
             for n in names:
                 d = r[n]
                 v = d.get("vertex_error_mm", {})
                 me = d.get("measurement_error_mm", {})
-                trs.append([n, "%s / %s" % (f1(v.get("mean")), f1(v.get("p95"))),
-                            " / ".join(f1(me.get(q, {}).get("mean"), 1, True)
-                                       for q in ("height", "chest", "waist", "hip")),
-                            d.get("subjects", "")])
-            out += ["**%s**" % pop, "",
-                    table(["row", "vertex error, mean / 95 % (mm)",
-                           "height / chest / waist / hip error, mean (mm)", "subjects"], trs), ""]
+                ma = d.get("measurement_abs_error_mm", {})
+                trs.append([n, "%s / %s" % (f1(v.get("mean")), f1(v.get("p95")))] + [
+                    "%s ± %s (%s)" % (f1(me.get(q, {}).get("mean"), 1, True),
+                                      f1(me.get(q, {}).get("sd")),
+                                      f1(ma.get(q, {}).get("mean")))
+                    for q in ("height", "chest", "waist", "hip")])
+            subjects = r[names[0]].get("subjects", "") if names else ""
+            out += ["**%s** (%s subjects; error mean ± sd (mean |error|), mm)" % (pop, subjects),
+                    "", table(["row", "vertex error, mean / 95 %", "height", "chest", "waist",
+                               "hip"], trs), ""]
+        # (each garment's rows are in budget.csv)
     else:
         flat = []
         flatten((), m.get("headline", {}), flat)
