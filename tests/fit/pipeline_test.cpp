@@ -178,6 +178,61 @@ TEST(Pipeline, AFailedFrameIsReportedAndSkipped) {
   EXPECT_THROW(fit_scans(fitter, scans, {set.landmarks.front()}, cb), InvalidInput);
 }
 
+// The landmark distance limit and the other options are honoured by the main method: a given
+// landmark 3 cm off its scan is refused under a 2 cm limit and accepted under the default 5 cm;
+// out-of-range options are refused before any fitting, naming the option.
+TEST(Pipeline, OptionsAreHonouredAndOutOfRangeOptionsRefused) {
+  const TempDir tmp;
+  const ScanSetFiles set = make_scans(tmp / "s", 1, 906, "", 0.02);
+  const std::vector<Mesh> scans = read_all(set.scans);
+  LandmarkPositions off = set.landmarks[0];
+  const ScanIndex index(scans[0]);
+  const Eigen::Vector3d n = index.N().row(index.nearest(off.row(1).transpose())).transpose();
+  off.row(1) += 0.03 * n.transpose();  // the sternum 3 cm out along the scan's normal
+  FitOptions o;
+  o.mode = FitMode::kPostures;
+  o.snap.max_distance = 0.02;
+  const Fitter strict(proxy_test_model(), o);
+  try {
+    strict.fit_frame(scans[0], 0, off, nullptr);
+    ADD_FAILURE() << "a landmark 3 cm off the scan passed a 2 cm limit";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("sternum"), std::string::npos) << e.what();
+  }
+  o.snap.max_distance = 0.05;
+  const FrameFit f = Fitter(proxy_test_model(), o).fit_frame(scans[0], 0, off, nullptr);
+  EXPECT_TRUE(f.ok) << f.failure;
+  EXPECT_GT(f.landmark_snap, 0.025);
+
+  const auto refused = [&](const FitOptions& bad, const char* word) {
+    try {
+      const Fitter fitter(proxy_test_model(), bad);
+      ADD_FAILURE() << "accepted: " << word;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+    }
+  };
+  for (double d : {0.0, -1.0, std::nan("")}) {
+    FitOptions bad;
+    bad.snap.max_distance = d;
+    refused(bad, "landmark distance");
+  }
+  FitOptions nan_prior;
+  nan_prior.prediction.motion_sigma = std::nan("");
+  refused(nan_prior, "motion prior");
+  FitOptions zero_weights;
+  zero_weights.restriction.confidence = {0, 0};
+  refused(zero_weights, "all zero");
+  FitOptions huge_anchor;
+  huge_anchor.restriction.reconstruction.anchor_weight = 1e300;
+  refused(huge_anchor, "anchor");
+  FitOptions smoothing;
+  smoothing.scan_smoothing_iterations = 1000000;
+  refused(smoothing, "smoothing");
+  EXPECT_THROW(FitOptions::preset("fast"), InvalidInput);
+  EXPECT_EQ(FitOptions::preset("paper").scale_source, ScaleSource::kShapeSpace);
+}
+
 TEST(ScanInput, UnitsAreDetectedAndConverted) {
   EXPECT_EQ(detect_unit_factor(1.75), 1.0);
   EXPECT_EQ(detect_unit_factor(175), 0.01);
