@@ -1,10 +1,13 @@
 // `bodyshape demo`: the embedded default main job, end to end on generated data: a small
 // training database, a picture of one of its subjects with the 14 landmarks, a model trained on
 // the database, a held-out dressed subject's short squat sequence, its fit, and the estimate
-// against the truth (measurements, body error, time).
+// against the truth (measurements, body error, time) and the accuracy targets.
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "bodyshape/fit/fit_io.h"
+#include "bodyshape/fit/quality.h"
 #include "bodyshape/io/assets.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/landmarks/landmarks.h"
@@ -140,8 +143,11 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     FitOutputInfo info;
     info.model = out / "model.npz";
     for (const auto& f : set.scans) info.scans.push_back(f.string());
+    const FitQuality quality = assess_fit(fitter, run, scans);
+    info.quality = quality_json(quality);
     write_fit_result(fit_dir, run, tr.model.rigged.F, info);
     std::cout << "5. fit: " << run.summary() << "\n   results in " << fit_dir.string() << "\n";
+    for (const std::string& w : quality.warnings()) std::cout << "   warning: " << w << "\n";
 
     // 6. Against the truth: the body under the clothes, per frame, and the measurements.
     double err = 0;
@@ -151,8 +157,10 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
       err += (f.body - read_mesh(set.truth_bodies[size_t(f.index)]).V).rowwise().norm().mean();
       ++ok;
     }
-    const Mesh truth0 = read_mesh(set.truth_bodies[0]);
-    const Measurements t = measure_standard_posture(truth0.V, tr.model.measurement);
+    // The truth: the subject's own body in the standard posture, measured by the same code.
+    const Vertices truth =
+        subject_template(factory, make_subject(factory, person[0]), tr.model.topology).V;
+    const Measurements t = measure_standard_posture(truth, tr.model.measurement);
     const Measurements& e = run.shape.measurements;
     std::printf(
         "6. estimate vs truth: mean vertex error %.1f mm over %d frames\n"
@@ -160,6 +168,27 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
         "hip %.3f m (true %.3f)\n",
         ok ? err / ok * 1000 : 0.0, ok, e.height, t.height, e.chest, t.chest, e.waist, t.waist,
         e.hip, t.hip);
+    // The accuracy targets for dressed subjects (docs/EVAL.md, the budget): |error| of height
+    // ≤ 10 mm, chest and waist ≤ 15 mm, hip ≤ 20 mm. One subject is one sample; the budget's
+    // population is the measure.
+    const struct {
+      const char* name;
+      double error_mm, target_mm;
+    } checks[] = {{"height", (e.height - t.height) * 1000, 10},
+                  {"chest", (e.chest - t.chest) * 1000, 15},
+                  {"waist", (e.waist - t.waist) * 1000, 15},
+                  {"hip", (e.hip - t.hip) * 1000, 20}};
+    int met = 0;
+    std::printf("   targets (dressed, |error|):");
+    for (const auto& c : checks) {
+      const bool in = std::abs(c.error_mm) <= c.target_mm;
+      met += in ? 1 : 0;
+      std::printf("  %s %+.0f mm %s (<= %.0f)", c.name, c.error_mm, in ? "met" : "NOT met",
+                  c.target_mm);
+    }
+    std::printf("\n   %s\n", met == 4 ? "all four targets met on this subject"
+                                      : "the targets are not met on this subject; "
+                                        "docs/RESULTS.md (Budget) has the population's errors");
     std::cout << "demo done: results in " << out.string() << "\n";
   });
 });

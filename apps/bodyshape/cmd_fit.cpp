@@ -9,6 +9,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
@@ -18,6 +19,7 @@
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "bodyshape/io/output_folder.h"
 #include "bodyshape/model/sscape_model.h"
 #include "bodyshape/skeleton/bvh.h"
 #include "commands.h"
@@ -55,7 +57,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     std::string model, landmarks, out, mode = "sequence", weights, method = "ours",
                                        preset = "default";
     std::vector<std::string> frames;
-    bool resume = false, no_shape = false;
+    bool resume = false, force = false, no_shape = false;
     double snap = 0;
     int scan_smoothing = 0;
   };
@@ -102,8 +104,12 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "1-3, against scanner noise; 0 = the raw scans")
       ->capture_default_str()
       ->check(CLI::Range(0, 100));
-  cmd->add_flag("--resume", a->resume,
-                "Continue an interrupted run in --out from its last finished frame");
+  auto* resume = cmd->add_flag("--resume", a->resume,
+                               "Continue an interrupted run in --out from its last finished frame");
+  cmd->add_flag("--force", a->force,
+                "Clear --out first if it holds an earlier run (without --force or --resume, a "
+                "non-empty --out is refused)")
+      ->excludes(resume);
   cmd->add_flag("--no-shape", a->no_shape,
                 "Posture-only tracking: skip the shape fitting step (step 3); the restriction "
                 "starts from the posed template");
@@ -173,8 +179,19 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                           "knee, ankle); swap each _l/_r pair");
     }
 
+    // The model, then the output folder: taken only now, so that bad input never clears it
+    // (--force).
+    std::optional<SscapeModelFile> sscape_model;
+    std::optional<Model> main_model;
+    if (sscape)
+      sscape_model = read_sscape_model(a->model);
+    else
+      main_model = read_model(a->model);
+    const OutputFolder folder(out, a->resume  ? OutputFolder::Mode::kResume
+                                   : a->force ? OutputFolder::Mode::kForce
+                                              : OutputFolder::Mode::kFresh);
     if (sscape) {
-      const SscapeModelFile model = read_sscape_model(a->model);
+      const SscapeModelFile& model = *sscape_model;
       SscapeScansOptions so;
       so.mode = fo.mode;
       so.snap = fo.snap;
@@ -206,7 +223,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                 << "\nresults in " << out.string() << "\n";
       return;
     }
-    const Model model = read_model(a->model);
+    const Model& model = *main_model;
     fs::create_directories(state);
     const Fitter fitter(model, fo);
     const Faces& F = model.rigged.F;

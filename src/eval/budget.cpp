@@ -218,7 +218,9 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
       record(kUnposing, centred_mm(unposed_mean, truth),
              measure_standard_posture(unposed_mean, model.measurement));
 
-      // The shape space's representation of the truth (no bound), deformed from the truth.
+      // The shape space's representation of the truth (no bound), deformed from the truth, at
+      // the scale the fit would give it: the truth's own where s comes from the frames
+      // (ScaleSource::kUnposedFrames), z's where it comes from the space.
       {
         const double s = fitter.scale_of(truth);
         const Eigen::VectorXd z = model.shape_space.project(truth, topo, s);
@@ -227,7 +229,7 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
         model.shape_space.reconstruct(z, omega, s_z);
         ReconstructionOptions ro = fo.restriction.reconstruction;
         ro.anchor_weight = 0;
-        ro.target_scale = s_z;
+        ro.target_scale = fo.scale_source == ScaleSource::kShapeSpace ? s_z : s;
         ro.average_geodesic_distance = [&](const Vertices& V, const Faces&) {
           return fitter.scale_of(V);
         };

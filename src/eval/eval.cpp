@@ -84,7 +84,10 @@ EvalSizes default_sizes(Experiment e, bool quick) {
       s.voxel = quick ? 0.02 : 0.01;
       break;
     case Experiment::kBudget:
-      // Per population: held-out subjects in 5 postures, fitted jointly (DESIGN §11).
+      // The paper's database size (114 subjects; trained in about 3 minutes at proxy
+      // resolution): the shape space's own representation error shrinks with the training
+      // population. Per population: held-out subjects in 5 postures, fitted jointly (DESIGN §11).
+      if (!quick) s.database_subjects = 114;
       s.test_subjects = quick ? 1 : 10;
       s.test_postures = quick ? 2 : 5;
       s.voxel = quick ? 0.02 : 0.005;

@@ -195,6 +195,9 @@ void write_fit_result(const fs::path& out, const FitRun& run, const Faces& F,
                  {"motion", "motion.bvh"},
                  {"frames_failed", failed},
                  {"frames", jf}};
+  if (est.z_standard.size() > 0)
+    result["shape"]["standard_coefficients"] =
+        std::vector<double>(est.z_standard.data(), est.z_standard.data() + est.z_standard.size());
   if (!info.quality.is_null()) result["quality"] = info.quality;
   write_text_atomic(out / "result.json", result.dump(2) + "\n");
 }

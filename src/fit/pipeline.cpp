@@ -62,6 +62,12 @@ PostureFitOptions FitOptions::lbfgs_posture_options() {
   return o;
 }
 
+PostureFitOptions FitOptions::clothing_posture_options() {
+  PostureFitOptions o;
+  o.clothing_distance = 0.02;
+  return o;
+}
+
 RestrictionOptions FitOptions::default_restriction() {
   RestrictionOptions r;
   r.reconstruction.max_iterations = 300;
@@ -73,6 +79,7 @@ FitOptions FitOptions::paper() {
   FitOptions o;
   o.prediction.use_paper_potentials();
   o.label_centre = LabelSetCentre::kPreviousPrediction;
+  o.posture.clothing_distance = 0;
   o.shape.local_neighbourhoods = false;
   o.restriction.reconstruction.anchor_weight = 0;
   o.scale_source = ScaleSource::kShapeSpace;
@@ -110,6 +117,8 @@ void FitOptions::validate() const {
   check(r.max_iterations >= 0, "the restriction's iterations must be non-negative");
   check(std::isfinite(r.anchor_weight) && r.anchor_weight >= 0 && r.anchor_weight <= 1e6,
         "the restriction anchor weight must be in [0, 1e6]");
+  check(posture.clothing_distance >= 0 && posture.clothing_distance <= 1,
+        "the posture fit's clothing distance must be in [0, 1] metres");
   check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
   check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
         "scan smoothing must be 0 to 100 Taubin pairs");
@@ -318,23 +327,36 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     distance_to_scan(f.body, tree, f.mean_distance, f.p95_distance);
   }
 
-  // The body in the standard posture: the (weighted) mean of the restricted frame bodies
-  // un-skinned to the standard posture, deformed to the same point z by E_human like the frames
-  // (the posture of the start is kept, the shape becomes z's; §5.4), scaled to s. Un-skinning
-  // removes the root transform, so the start lands on the template's place.
-  Vertices omega;
-  double s_z = 0;
-  model_.shape_space.reconstruct(est.z, omega, s_z);
-  ReconstructionOptions rec = ro.reconstruction;
-  rec.target_scale = est.scale;
-  rec.average_geodesic_distance = scale;
+  // The body in the standard posture (DESIGN §5). Its point of the space is the projection of
+  // the fitted frames un-skinned to the standard posture (bounded like z): projected in their
+  // postures, the localised coordinates of bent hips read as wider hips, which deformed in the
+  // standard posture added 4 cm to the hip girth (docs/RESULTS.md, "Design decisions"). E_human
+  // deforms the weighted mean of the restricted frame bodies, un-skinned, to that point (the
+  // E_human of the frames, without their skeleton anchor: the un-skinned joints are what it
+  // corrects), then the result is scaled to s. Un-skinning removes the root transform, so the
+  // body lands on the template's place.
+  Vertices fitted_standard = Vertices::Zero(model_.rigged.V.rows(), 3);
   Vertices start = Vertices::Zero(model_.rigged.V.rows(), 3);
   double wsum = 0;
   for (size_t k = 0; k < est.frames.size(); ++k) {
+    fitted_standard += weight(k) * unskinned(fitted[k], k);
     start += weight(k) * unskinned(frames[static_cast<size_t>(est.frames[k])].body, k);
     wsum += weight(k);
   }
-  start = wsum > 0 ? Vertices(start / wsum) : model_.rigged.V;
+  fitted_standard /= wsum;
+  start /= wsum;
+  bool bounded = false;
+  est.z_standard = bound_to_ellipsoid(
+      model_.shape_space.project(fitted_standard, topo_, scale_of(fitted_standard)),
+      model_.shape_space.variances, ro.bound, &bounded);
+  est.bounded = est.bounded || bounded;
+  Vertices omega;
+  double s_z = 0;
+  model_.shape_space.reconstruct(est.z_standard, omega, s_z);
+  ReconstructionOptions rec = ro.reconstruction;
+  rec.anchor = nullptr;
+  rec.target_scale = est.scale;
+  rec.average_geodesic_distance = scale;
   est.body_standard = reconstruct_from_coordinates(start, topo_, omega, rec).V;
   est.skeleton = model_.joint_regressor.apply(est.body_standard);
   est.measurements = measure_standard_posture(est.body_standard, model_.measurement);

@@ -433,6 +433,8 @@ PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const Landmar
 PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& scan,
                                      const Posture& init, const PostureFitOptions& options) {
   const auto t0 = Clock::now();
+  if (!(options.clothing_distance >= 0 && options.clothing_distance <= 1))
+    throw InvalidInput("fit_posture_to_scan: clothing_distance must be in [0, 1] m");
   const double cos_max = std::cos(options.max_normal_angle);
   PostureVector x = to_vector(init);
   PostureFitResult result;
@@ -459,12 +461,20 @@ PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& s
       break;
     }
     Vertices targets(static_cast<Eigen::Index>(verts.size()), 3);
+    std::vector<double> weights;
+    const double tau = options.clothing_distance;
+    if (tau > 0) weights.assign(verts.size(), 1.0);
     for (size_t i = 0; i < verts.size(); ++i) {
-      targets.row(static_cast<Eigen::Index>(i)) = scan.V().row(nn[static_cast<size_t>(verts[i])]);
+      const int q = nn[static_cast<size_t>(verts[i])];
+      targets.row(static_cast<Eigen::Index>(i)) = scan.V().row(q);
+      if (tau <= 0) continue;
+      // Signed distance of the template vertex along the scan's outer normal (< 0: inside).
+      const double d = (posed.row(verts[i]) - scan.V().row(q)).dot(scan.N().row(q));
+      if (d < 0) weights[i] = 1.0 / (1.0 + (d / tau) * (d / tau));
     }
     const double mean = sum / static_cast<double>(verts.size());
     result.correspondence_seconds += std::chrono::duration<double>(Clock::now() - t_corr).count();
-    PointProblem problem{t, verts, targets, {}};
+    PointProblem problem{t, verts, targets, weights};
     if (it == 0) result.initial_energy = energy(problem, x);
     result.mean_distance = mean;
     result.pairs = static_cast<int>(verts.size());

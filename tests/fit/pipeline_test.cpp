@@ -325,6 +325,12 @@ TEST(FitCli, WritesItsOutputsAndResumes) {
   EXPECT_NE(out.find("resumed"), std::string::npos) << out;
   const Mesh again = read_mesh(tmp / "fit/body_standard.ply");
   EXPECT_LT((again.V - first.V).cwiseAbs().maxCoeff(), 1e-9);
+  // A fresh run into the finished folder is refused before fitting and touches nothing;
+  // --force and --resume exclude each other.
+  EXPECT_NE(testing::run_cli(args, &out), 0);
+  EXPECT_NE(out.find("--force"), std::string::npos) << out;
+  EXPECT_TRUE(std::filesystem::exists(tmp / "fit/result.json"));
+  EXPECT_NE(testing::run_cli(args + " --resume --force", &out), 0);
 
   // Bad input: a clear error, and no result written.
   const std::string bad_out = (tmp / "bad").string();

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/mesh/topology.h"
 #include "fit_fixtures.h"
 
 namespace bodyshape {
@@ -60,6 +61,44 @@ TEST(PostureFit, LandmarksThenScanFitAPosedBody) {
   const double err_nn = (pose_template(t, r_nn.posture) - scan.V).rowwise().norm().mean();
   EXPECT_LT(err_nn, err_lnd) << r_nn.summary();
   EXPECT_LT(err_nn, 0.008) << r_nn.summary();
+}
+
+// Clothes lie outside the body: a scan whose lower body is covered by a garment 3 cm thick
+// pulls the symmetric E_nn (paper eq. 2) into the garment through the root scale; with the
+// pairs inside the scan down-weighted (clothing_distance) the fit stays with the uncovered
+// body. On the bare scan both weightings reach the exact posture.
+TEST(PostureFit, ClothingDistanceKeepsALooseGarmentFromInflatingTheScale) {
+  const RiggedTemplate& t = testing::makehuman_base_template();
+  const Posture truth = testing::random_test_posture(5, 0.15);
+  Mesh bare;
+  bare.V = pose_template(t, truth);
+  bare.F = t.F;
+  Mesh dressed = bare;
+  const Normals N = vertex_normals(bare.V, bare.F);
+  const double waist =
+      bare.V.col(1).minCoeff() + 0.55 * (bare.V.col(1).maxCoeff() - bare.V.col(1).minCoeff());
+  for (Eigen::Index v = 0; v < dressed.V.rows(); ++v)
+    if (bare.V(v, 1) < waist) dressed.V.row(v) += 0.03 * N.row(v);
+  const Posture init =
+      fit_posture_to_landmarks(
+          t, landmark_positions(bare.V, hm08_landmarks()),
+          initial_posture_from_landmarks(t, landmark_positions(bare.V, hm08_landmarks())))
+          .posture;
+  PostureFitOptions symmetric, clothing;
+  clothing.clothing_distance = 0.02;
+  const ScanIndex bare_index(bare), dressed_index(dressed);
+  for (const PostureFitOptions& o : {symmetric, clothing}) {
+    const auto r = fit_posture_to_scan(t, bare_index, init, o);
+    EXPECT_LT(std::abs(r.posture.scale / truth.scale - 1), 0.003) << r.summary();
+  }
+  const double s_sym =
+      fit_posture_to_scan(t, dressed_index, init, symmetric).posture.scale / truth.scale - 1;
+  const double s_clo =
+      fit_posture_to_scan(t, dressed_index, init, clothing).posture.scale / truth.scale - 1;
+  EXPECT_GT(s_sym, 0.01);  // the symmetric fit grows into the garment
+  EXPECT_LT(std::abs(s_clo), 0.5 * s_sym);
+  clothing.clothing_distance = -0.01;
+  EXPECT_THROW(fit_posture_to_scan(t, dressed_index, init, clothing), InvalidInput);
 }
 
 TEST(PostureFit, InitialSimilarityIsExactForASimilarityTransform) {

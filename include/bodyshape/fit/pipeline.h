@@ -72,8 +72,11 @@ struct FitOptions {
   /// without landmarks), while the paper's quasi-Newton method started from the initialisation
   /// stays near it, so E_lnd keeps L-BFGS.
   PostureFitOptions landmark_posture = lbfgs_posture_options();
-  PostureFitOptions posture;  ///< step 2, E_nn
-  ShapeFitOptions shape;      ///< step 3
+  /// Step 2, E_nn, with pairs inside the scan down-weighted beyond 2 cm (clothing_distance):
+  /// on dressed scans the symmetric E_nn put 3–4 cm on the height, on bare ones it changes
+  /// little (docs/RESULTS.md, "Design decisions").
+  PostureFitOptions posture = clothing_posture_options();
+  ShapeFitOptions shape;  ///< step 3
   /// false: step 3 is skipped and T_i is the posture-fitted template (posture-only tracking).
   bool fit_shape = true;
   /// Step 4. `restriction.reconstruction` holds the E_human minimisations of every frame and of
@@ -91,13 +94,15 @@ struct FitOptions {
   int scan_smoothing_iterations = 5;
 
   /// The paper's algorithm (§5) for comparison: its landmark potentials (node and edge weight
-  /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_shape
-  /// with one global neighbourhood radius, E_human without the anchor, s from z.
+  /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_nn
+  /// with every pair weighing 1, E_shape with one global neighbourhood radius, E_human without
+  /// the anchor, s from z.
   static FitOptions paper();
   /// "default" or "paper"; InvalidInput naming both otherwise.
   static FitOptions preset(const std::string& name);
   static RestrictionOptions default_restriction();
   static PostureFitOptions lbfgs_posture_options();
+  static PostureFitOptions clothing_posture_options();
   /// InvalidInput naming the option that is out of range.
   void validate() const;
 };
@@ -131,9 +136,12 @@ struct FrameFit {
 
 /// The shape estimate of step 4.
 struct ShapeEstimate {
-  Eigen::VectorXd z;          ///< point of the shape space after the bound
-  Eigen::VectorXd mean;       ///< (weighted) mean of the projections before the bound
-  bool bounded = false;       ///< whether the bound moved the mean
+  Eigen::VectorXd z;     ///< point of the shape space after the bound
+  Eigen::VectorXd mean;  ///< (weighted) mean of the projections before the bound
+  bool bounded = false;  ///< whether the bound moved the mean (or z_standard)
+  /// Point of the standard-posture body: the projection of the fitted frames un-skinned to the
+  /// standard posture, bounded (DESIGN §5).
+  Eigen::VectorXd z_standard;
   double scale = 0;           ///< s of body_standard, metres (FitOptions::scale_source)
   double scale_of_z = 0;      ///< s reconstructed from z (the paper's), metres
   Vertices body_standard;     ///< the estimated body in the standard posture

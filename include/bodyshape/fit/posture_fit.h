@@ -33,6 +33,12 @@ struct PostureFitOptions {
   double max_normal_angle = 1.5707963267948966;
   /// E_nn: Gauss–Newton/LM iterations per ICP step (the correspondences change anyway).
   int inner_iterations = 5;
+  /// E_nn: a pair whose template vertex lies a distance d inside the scan (behind its scan
+  /// vertex along the scan normal) weighs 1/(1 + (d/clothing_distance)²). Clothes only ever lie
+  /// outside the body, so a template vertex far inside a loose garment says little about the
+  /// posture, and its full pull inflates the root scale (DESIGN §6). Metres, in [0, 1];
+  /// 0 = every pair weighs 1 (paper eq. 2).
+  double clothing_distance = 0;
 };
 
 struct PostureFitResult {
