@@ -731,17 +731,20 @@ def num(s):
 
 
 def tests_table(tests):
-    return table(["test", "result", "time"], [[t, s, tm] for t, s, tm in tests])
+    """One sentence: how many of the tests passed, and which did not (with their times)."""
+    bad = ["`%s` %s (%s)" % (t, s.strip("*"), tm) for t, s, tm in tests if "passed" not in s]
+    total = sum(float(tm.rstrip("s") or 0) for _, _, tm in tests
+                if re.fullmatch(r"[0-9.]+s", tm or ""))
+    line = "%d of %d tests passed in %s s" % (len(tests) - len(bad), len(tests), f1(total, 0))
+    return line + (": not passed " + ", ".join(bad) + "." if bad else ".")
 
 
-def leftover(lines, used, cap=12):
+def leftover(lines, used):
+    """One line on what the tables leave out (the section's stdout-K.txt holds it)."""
     rest = [l for l in lines if l not in used]
     if not rest:
         return ""
-    more = "" if len(rest) <= cap else "\n… %d more lines in the section's stdout" % (
-        len(rest) - cap)
-    return "<details><summary>other printed lines</summary>\n\n```\n%s%s\n```\n</details>\n" % (
-        "\n".join(rest[:cap]), more)
+    return "(%d further printed lines in the section's stdout.)\n" % len(rest)
 
 
 def render_accuracy(ctx):
@@ -1034,6 +1037,10 @@ def render_demo(ctx):
         out.append(table(["m", "height", "chest", "waist", "hip"],
                          [["estimate"] + [f1(v[i], 3) for i in (0, 2, 4, 6)],
                           ["truth"] + [f1(v[i], 3) for i in (1, 3, 5, 7)]]))
+    targets = re.search(r"targets \(dressed, \|error\|\):\s*(.*)", text)
+    if targets:
+        out.append("")
+        out.append("Its verdict: " + re.sub(r"\s{2,}", "; ", targets.group(1).strip()) + ".")
     out.append("")
     return "\n".join(out)
 

@@ -240,7 +240,7 @@ section_tests() {
   need "$TESTS" || return
   local extra=()
   # quick: the parsers and file handling (the sanitizer pass's suites), seconds instead of hours
-  q && extra=(-R '^(Obj|Ply|MeshIo|Npz|AtomicFile|Assets|Topology|Bvh|MakeHumanTarget|ProxyReader)[A-Za-z0-9_]*\.')
+  q && extra=(-R '^(Obj|Ply|MeshIo|Npz|AtomicFile|OutputFolder|Assets|Topology|Bvh|MakeHumanTarget|ProxyReader)[A-Za-z0-9_]*\.')
   run ctest --test-dir "$B" -j "$(nproc)" --output-junit "$OUT/tests/junit.xml" "${extra[@]}"
 }
 

@@ -28,7 +28,7 @@ namespace {
 const CommandRegistrar kDemo(100, [](CLI::App& app) {
   struct Args {
     std::string out = "out/demo", assets;
-    int subjects = 10, postures = 3, frames = 5;
+    int subjects = 40, postures = 3, frames = 5;
     double voxel = 0.01;
     std::string resolution = "proxy:female1605";
     std::uint64_t seed = 1;

@@ -16,6 +16,14 @@ double max_vertex_error(const Vertices& a, const Vertices& b) {
   return (a - b).rowwise().norm().maxCoeff();
 }
 
+// The template posed by `p`, as a scan.
+Mesh posed_scan(const RiggedTemplate& t, const Posture& p) {
+  Mesh scan;
+  scan.V = pose_template(t, p);
+  scan.F = t.F;
+  return scan;
+}
+
 TEST(PostureFit, RecoversAPostureFromKnownCorrespondences) {
   const RiggedTemplate& t = testing::makehuman_base_template();
   const Posture truth = testing::random_test_posture(3, 0.25);
@@ -39,10 +47,7 @@ TEST(PostureFit, RecoversAPostureFromKnownCorrespondences) {
 
 TEST(PostureFit, LandmarksThenScanFitAPosedBody) {
   const RiggedTemplate& t = testing::makehuman_base_template();
-  const Posture truth = testing::random_test_posture(11, 0.2);
-  Mesh scan;
-  scan.V = pose_template(t, truth);
-  scan.F = t.F;
+  const Mesh scan = posed_scan(t, testing::random_test_posture(11, 0.2));
   const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
   // Frame 1: closed-form similarity, then E_lnd, then E_nn (paper §5.2, DESIGN §6).
   const Posture init = initial_posture_from_landmarks(t, lm);
@@ -70,20 +75,16 @@ TEST(PostureFit, LandmarksThenScanFitAPosedBody) {
 TEST(PostureFit, ClothingDistanceKeepsALooseGarmentFromInflatingTheScale) {
   const RiggedTemplate& t = testing::makehuman_base_template();
   const Posture truth = testing::random_test_posture(5, 0.15);
-  Mesh bare;
-  bare.V = pose_template(t, truth);
-  bare.F = t.F;
+  const Mesh bare = posed_scan(t, truth);
   Mesh dressed = bare;
   const Normals N = vertex_normals(bare.V, bare.F);
   const double waist =
       bare.V.col(1).minCoeff() + 0.55 * (bare.V.col(1).maxCoeff() - bare.V.col(1).minCoeff());
   for (Eigen::Index v = 0; v < dressed.V.rows(); ++v)
     if (bare.V(v, 1) < waist) dressed.V.row(v) += 0.03 * N.row(v);
+  const LandmarkPositions lm = landmark_positions(bare.V, hm08_landmarks());
   const Posture init =
-      fit_posture_to_landmarks(
-          t, landmark_positions(bare.V, hm08_landmarks()),
-          initial_posture_from_landmarks(t, landmark_positions(bare.V, hm08_landmarks())))
-          .posture;
+      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm)).posture;
   PostureFitOptions symmetric, clothing;
   clothing.clothing_distance = 0.02;
   const ScanIndex bare_index(bare), dressed_index(dressed);
