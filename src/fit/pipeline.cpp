@@ -298,13 +298,16 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     return unskin_vertices(V, model_.rigged.weights,
                            bone_transforms(model_.rigged.skeleton, posture(k)));
   };
+  // The fitted frames un-skinned: the scale source and the standard body's point use them.
+  std::vector<Vertices> fitted_unskinned;
+  for (size_t k = 0; k < fitted.size(); ++k) fitted_unskinned.push_back(unskinned(fitted[k], k));
   // Target s of every frame's body; r.frames[k] has s = r.scale.
   std::vector<double> frame_target(fitted.size(), r.scale);
   if (options_.scale_source == ScaleSource::kUnposedFrames) {
     std::vector<double> unposed(fitted.size(), 0);
     double sum = 0, wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
-      unposed[k] = scale_of(unskinned(fitted[k], k)) * posture(k).scale;
+      unposed[k] = scale_of(fitted_unskinned[k]) * posture(k).scale;
       sum += weight(k) * unposed[k];
       wsum += weight(k);
     }
@@ -339,7 +342,7 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   Vertices start = Vertices::Zero(model_.rigged.V.rows(), 3);
   double wsum = 0;
   for (size_t k = 0; k < est.frames.size(); ++k) {
-    fitted_standard += weight(k) * unskinned(fitted[k], k);
+    fitted_standard += weight(k) * fitted_unskinned[k];
     start += weight(k) * unskinned(frames[static_cast<size_t>(est.frames[k])].body, k);
     wsum += weight(k);
   }
