@@ -85,6 +85,16 @@ if(BODYSHAPE_BUILD_TESTS)
   # loaded 2-core machine: 36.6 ms with 2 spinning threads, 3.7 ms passive; docs/RESULTS.md).
   gtest_discover_tests(bodyshape_tests DISCOVERY_TIMEOUT 120
                        PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  # The include direction of the modules (docs/DESIGN.md §13): no module includes a higher one.
+  # The second test checks that the checker reports an upward include at all.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME Layers.IncludesFollowTheModuleOrder
+           COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_layers.py
+                   --root ${PROJECT_SOURCE_DIR})
+  add_test(NAME Layers.CheckerReportsAnUpwardInclude
+           COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_layers.py --self-test)
+  set_tests_properties(Layers.IncludesFollowTheModuleOrder Layers.CheckerReportsAnUpwardInclude
+                       PROPERTIES TIMEOUT 60)
 endif()
 
 if(BODYSHAPE_BUILD_BENCH)

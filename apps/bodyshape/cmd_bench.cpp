@@ -20,10 +20,12 @@
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/model/sscape_model.h"
-#include "bodyshape/model/train.h"
+#include "bodyshape/sscape/pipeline.h"
 #include "bodyshape/synth/database.h"
 #include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
+#include "bodyshape/train/sscape_train.h"
+#include "bodyshape/train/train.h"
 #include "commands.h"
 #include "progress.h"
 

@@ -22,6 +22,7 @@
 #include "bodyshape/io/output_folder.h"
 #include "bodyshape/model/sscape_model.h"
 #include "bodyshape/skeleton/bvh.h"
+#include "bodyshape/sscape/pipeline.h"
 #include "commands.h"
 #include "progress.h"
 

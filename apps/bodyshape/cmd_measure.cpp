@@ -7,6 +7,7 @@
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/synth/subject.h"
+#include "bodyshape/synth/unpose_makehuman.h"
 #include "commands.h"
 
 namespace bodyshape::cli {

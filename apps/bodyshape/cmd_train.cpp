@@ -7,8 +7,9 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/model/model.h"
 #include "bodyshape/model/sscape_model.h"
-#include "bodyshape/model/train.h"
 #include "bodyshape/synth/database.h"
+#include "bodyshape/train/sscape_train.h"
+#include "bodyshape/train/train.h"
 #include "commands.h"
 #include "train_progress.h"
 

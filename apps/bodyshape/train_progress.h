@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include "bodyshape/model/train.h"
+#include "bodyshape/train/train.h"
 #include "progress.h"
 
 namespace bodyshape::cli {

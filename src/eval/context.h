@@ -22,11 +22,12 @@
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/model/model.h"
 #include "bodyshape/model/sscape_model.h"
-#include "bodyshape/model/train.h"
 #include "bodyshape/synth/database.h"
 #include "bodyshape/synth/population.h"
 #include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
+#include "bodyshape/train/sscape_train.h"
+#include "bodyshape/train/train.h"
 
 namespace bodyshape::eval_internal {
 

@@ -1,27 +1,70 @@
 #include "bodyshape/model/sscape_model.h"
 
-#include <chrono>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
-#include "bodyshape/fit/scan_index.h"
-#include "bodyshape/geodesic/fast_marching.h"
-#include "bodyshape/geodesic/sampling.h"
 #include "bodyshape/io/npz.h"
-#include "bodyshape/synth/database.h"
 #include "model_file.h"
 
 namespace bodyshape {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using model_file::RowMatrixd;
+using RowMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>;
 
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
+Eigen::VectorXd flatten(const Vertices& V) {
+  return Eigen::Map<const Eigen::VectorXd>(V.data(), V.size());
+}
+
+Vertices unflatten(const Eigen::VectorXd& x) {
+  return RowMap(x.data(), x.size() / 3, 3);
 }
 
 }  // namespace
+
+Vertices SscapeModel::shape(const Eigen::VectorXd& c) const {
+  if (c.size() != components.cols()) {
+    throw InvalidInput("S-SCAPE: " + std::to_string(c.size()) + " coefficients for a model of " +
+                       std::to_string(components.cols()) + " components");
+  }
+  const Eigen::VectorXd x = mean + components * c;
+  return unflatten(x);
+}
+
+Eigen::VectorXd SscapeModel::project(const Vertices& V) const {
+  if (3 * V.rows() != mean.size()) {
+    throw InvalidInput("S-SCAPE: a body of " + std::to_string(V.rows()) +
+                       " vertices for a model of " + std::to_string(mean.size() / 3));
+  }
+  return components.transpose() * (flatten(V) - mean);
+}
+
+RiggedTemplate SscapeModel::rigged_shape(const Eigen::VectorXd& c) const {
+  RiggedTemplate t = rigged;
+  t.V = shape(c);
+  t.skeleton = joint_regressor.apply(t.V);
+  return t;
+}
+
+void SscapeModel::validate() const {
+  rigged.validate();
+  const Eigen::Index n = rigged.V.rows();
+  if (mean.size() != 3 * n || components.rows() != 3 * n) {
+    throw InvalidInput("S-SCAPE model: mean/components do not match the " + std::to_string(n) +
+                       "-vertex template");
+  }
+  if (variances.size() != components.cols()) {
+    throw InvalidInput("S-SCAPE model: " + std::to_string(variances.size()) + " variances for " +
+                       std::to_string(components.cols()) + " components");
+  }
+  if (variances.size() > 0 && variances.minCoeff() <= 0) {
+    throw InvalidInput("S-SCAPE model: non-positive component variance");
+  }
+  if (joint_regressor.weights.rows() != kNumJoints || joint_regressor.weights.cols() != n) {
+    throw InvalidInput("S-SCAPE model: the joint regressor is not for the " + std::to_string(n) +
+                       "-vertex template");
+  }
+}
 
 void validate_sscape_model(const SscapeModelFile& m) {
   if (m.topology.empty()) throw InvalidInput("S-SCAPE model: empty topology name");
@@ -177,175 +220,6 @@ std::string describe_sscape_model(const SscapeModelFile& m) {
         << "\n";
   }
   return o.str();
-}
-
-std::string SscapeTrainResult::summary() const {
-  std::ostringstream o;
-  o.setf(std::ios::fixed);
-  const SscapeModel& s = model.sscape;
-  o << "S-SCAPE trained on " << subjects << " subjects (" << standard_meshes
-    << " standard-posture meshes; " << meshes << " meshes for the joint regressor), topology "
-    << model.topology << " (" << model.num_vertices() << " vertices)\n";
-  o.precision(1);
-  o << "PCA: " << s.num_components() << " components explain "
-    << 100 * s.variances.sum() / s.total_variance << " % of the variance\n";
-  o << "time per stage:";
-  for (const auto& [stage, sec] : stage_seconds) o << " " << stage << " " << sec << " s,";
-  o << " total " << seconds << " s";
-  return o.str();
-}
-
-SscapeTrainResult train_sscape_model(const Database& db, const TrainOptions& options,
-                                     const SscapeTrainOptions& sscape) {
-  const auto t_all = Clock::now();
-  if (!(sscape.variance_kept > 0 && sscape.variance_kept <= 1))
-    throw InvalidInput("train (S-SCAPE): variance kept must be in (0, 1], not " +
-                       std::to_string(sscape.variance_kept));
-  auto report = [&](const std::string& stage, int done, int total) {
-    if (options.progress) options.progress(stage, done, total);
-  };
-  // The same meshes, joint regressor, weights and landmark vertices as the main method's model.
-  const TemplateStage stage = train_template(db, options);
-  SscapeTrainResult result;
-  result.stage_seconds = stage.stage_seconds;
-
-  auto t0 = Clock::now();
-  report("pca", 0, 1);
-  std::vector<Vertices> standard;
-  for (size_t i = 0; i < stage.entries.size(); ++i) {
-    if (stage.entries[i]->standard) standard.push_back(stage.meshes[i].V);
-  }
-  SscapeModelFile& m = result.model;
-  m.topology = stage.topology;
-  m.sscape = train_sscape(standard, stage.rigged.F, stage.rigged.weights,
-                          stage.rigged.landmark_vertex, stage.joint_regressor, sscape);
-  report("pca", 1, 1);
-  result.stage_seconds.emplace_back("pca", seconds_since(t0));
-
-  // Built from the same topology data as train_model's, so both report the same measurements.
-  t0 = Clock::now();
-  m.measurement =
-      make_measurement_template(stage.rigged.F, stage.rigged.weights, stage.topo.landmarks);
-  report("measurement", 1, 1);
-  result.stage_seconds.emplace_back("measurement", seconds_since(t0));
-
-  result.subjects = static_cast<int>(stage.subjects.size());
-  result.meshes = static_cast<int>(stage.meshes.size());
-  result.standard_meshes = stage.standard_meshes;
-  result.seconds = seconds_since(t_all);
-  nlohmann::json& tr = m.training;
-  tr = training_provenance(db, stage);
-  tr["method"] = "sscape";
-  tr["options"] = {
-      {"variance_kept", sscape.variance_kept},
-      {"procrustes_iterations", sscape.procrustes_iterations},
-      {"procrustes_tolerance", sscape.procrustes_tolerance},
-      {"weights", to_string(options.weights)},
-      {"assets_dir", stage.assets.string()},
-      {"joint_regressor",
-       {{"support", options.joint_regressor.support}, {"ridge", options.joint_regressor.ridge}}}};
-  tr["components"] = m.sscape.num_components();
-  tr["explained_variance"] = m.sscape.variances.sum() / m.sscape.total_variance;
-  nlohmann::json st = nlohmann::json::object();
-  for (const auto& [name, sec] : result.stage_seconds) st[name] = sec;
-  tr["stage_seconds"] = st;
-  tr["seconds"] = result.seconds;
-  validate_sscape_model(m);
-  return result;
-}
-
-FitRun fit_sscape_scans(const SscapeModelFile& model, const std::vector<Mesh>& scans,
-                        const std::vector<LandmarkPositions>& given,
-                        const SscapeScansOptions& options) {
-  const int n = static_cast<int>(scans.size());
-  if (n == 0) throw InvalidInput("S-SCAPE fit: no scans");
-  const bool postures = options.mode == FitMode::kPostures;
-  if (postures && static_cast<int>(given.size()) != n)
-    throw InvalidInput("S-SCAPE fit: postures mode needs one landmark set per scan, got " +
-                       std::to_string(given.size()) + " for " + std::to_string(n));
-  if (given.empty()) throw InvalidInput("S-SCAPE fit: no landmarks given for the first frame");
-  auto report = [&](const std::string& stage, int done, int total) {
-    if (options.progress) options.progress(stage, done, total);
-  };
-  std::vector<ScanIndex> trees;
-  trees.reserve(size_t(n));
-  for (const Mesh& s : scans) trees.emplace_back(s);
-
-  FitRun run;
-  run.frames.resize(size_t(n));
-  std::vector<LandmarkPositions> landmarks(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    FrameFit& f = run.frames[size_t(i)];
-    f.index = i;
-    if (postures || i == 0) {
-      f.landmarks_given = true;
-      f.landmarks = snap_landmarks(given[size_t(i)], trees[size_t(i)], "frame " + std::to_string(i),
-                                   options.snap, &f.landmark_snap);
-      landmarks[size_t(i)] = f.landmarks;
-    }
-  }
-  // Sequence: each later frame's landmarks from the previous frame's body, fitted alone.
-  if (!postures) {
-    LandmarkSnapOptions anywhere;
-    anywhere.max_distance = std::numeric_limits<double>::infinity();
-    SscapeFitOptions single = options.fit;
-    single.progress = nullptr;
-    for (int i = 1; i < n; ++i) {
-      report("track", i, n - 1);
-      const auto t0 = Clock::now();
-      const SscapeFitResult prev =
-          fit_sscape(model.sscape, std::vector<Mesh>{scans[size_t(i - 1)]},
-                     std::vector<LandmarkPositions>{landmarks[size_t(i - 1)]}, single);
-      LandmarkPositions lm;
-      for (int k = 0; k < kNumLandmarks; ++k)
-        lm.row(k) = prev.posed[0].row(model.sscape.rigged.landmark_vertex[size_t(k)]);
-      FrameFit& f = run.frames[size_t(i)];
-      f.landmarks = landmarks[size_t(i)] =
-          snap_landmarks(lm, trees[size_t(i)], "frame " + std::to_string(i), anywhere);
-      f.seconds.landmarks = seconds_since(t0);
-    }
-  }
-
-  SscapeFitOptions fo = options.fit;
-  fo.progress = [&](int a, double mean) {
-    if (options.fit.progress) options.fit.progress(a, mean);
-    report("fit", a + 1, options.fit.max_alternations);
-  };
-  const SscapeFitResult r = fit_sscape(model.sscape, scans, landmarks, fo);
-  const bool ok = r.status != SolverStatus::kFailed;
-  const std::string summary = r.summary();
-  for (int i = 0; i < n; ++i) {
-    FrameFit& f = run.frames[size_t(i)];
-    f.ok = ok;
-    f.posture = r.postures[size_t(i)];
-    f.fitted = f.body = r.posed[size_t(i)];
-    f.seconds.shape = r.seconds / n;
-    f.posture_summary = "S-SCAPE: " + summary;
-    f.shape_summary = "S-SCAPE: joint fit of " + std::to_string(n) + " frame(s)";
-    if (!ok) {
-      f.failure = "S-SCAPE fit failed: " + summary;
-      ++run.failed;
-      continue;
-    }
-    distance_to_scan(f.body, trees[size_t(i)], f.mean_distance, f.p95_distance);
-    f.fitted_landmarks =
-        landmarks_on_scan(f.body, model.sscape.rigged.landmark_vertex, trees[size_t(i)]);
-    run.shape.frames.push_back(i);
-  }
-  ShapeEstimate& est = run.shape;
-  est.z = est.mean = r.coefficients;
-  est.bounded = r.coefficients_at_bound > 0;
-  est.body_standard = r.body_standard;
-  est.skeleton = r.skeleton;
-  est.measurements = measure_standard_posture(r.body_standard, model.measurement);
-  {
-    FastMarching fm(r.body_standard, model.sscape.rigged.F);
-    AverageGeodesicOptions go;
-    go.num_sources = options.scale_sources;
-    est.scale = est.scale_of_z = average_geodesic_distance(fm, go).mean;
-  }
-  est.seconds = r.seconds;
-  return run;
 }
 
 }  // namespace bodyshape

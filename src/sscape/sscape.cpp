@@ -17,14 +17,9 @@ namespace bodyshape {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using RowMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>;
 
 Eigen::VectorXd flatten(const Vertices& V) {
   return Eigen::Map<const Eigen::VectorXd>(V.data(), V.size());
-}
-
-Vertices unflatten(const Eigen::VectorXd& x) {
-  return RowMap(x.data(), x.size() / 3, 3);
 }
 
 Vertices transformed(const Vertices& V, const Eigen::Affine3d& T) {
@@ -74,52 +69,6 @@ Pairs find_pairs(const Vertices& posed, const Faces& F, const ScanIndex& scan, d
 }
 
 }  // namespace
-
-// --- model ---
-
-Vertices SscapeModel::shape(const Eigen::VectorXd& c) const {
-  if (c.size() != components.cols()) {
-    throw InvalidInput("S-SCAPE: " + std::to_string(c.size()) + " coefficients for a model of " +
-                       std::to_string(components.cols()) + " components");
-  }
-  const Eigen::VectorXd x = mean + components * c;
-  return unflatten(x);
-}
-
-Eigen::VectorXd SscapeModel::project(const Vertices& V) const {
-  if (3 * V.rows() != mean.size()) {
-    throw InvalidInput("S-SCAPE: a body of " + std::to_string(V.rows()) +
-                       " vertices for a model of " + std::to_string(mean.size() / 3));
-  }
-  return components.transpose() * (flatten(V) - mean);
-}
-
-RiggedTemplate SscapeModel::rigged_shape(const Eigen::VectorXd& c) const {
-  RiggedTemplate t = rigged;
-  t.V = shape(c);
-  t.skeleton = joint_regressor.apply(t.V);
-  return t;
-}
-
-void SscapeModel::validate() const {
-  rigged.validate();
-  const Eigen::Index n = rigged.V.rows();
-  if (mean.size() != 3 * n || components.rows() != 3 * n) {
-    throw InvalidInput("S-SCAPE model: mean/components do not match the " + std::to_string(n) +
-                       "-vertex template");
-  }
-  if (variances.size() != components.cols()) {
-    throw InvalidInput("S-SCAPE model: " + std::to_string(variances.size()) + " variances for " +
-                       std::to_string(components.cols()) + " components");
-  }
-  if (variances.size() > 0 && variances.minCoeff() <= 0) {
-    throw InvalidInput("S-SCAPE model: non-positive component variance");
-  }
-  if (joint_regressor.weights.rows() != kNumJoints || joint_regressor.weights.cols() != n) {
-    throw InvalidInput("S-SCAPE model: the joint regressor is not for the " + std::to_string(n) +
-                       "-vertex template");
-  }
-}
 
 // --- training ---
 

@@ -4,8 +4,9 @@
 #include <string>
 
 #include "bodyshape/model/sscape_model.h"
-#include "bodyshape/model/train.h"
 #include "bodyshape/synth/database.h"
+#include "bodyshape/train/sscape_train.h"
+#include "bodyshape/train/train.h"
 #include "test_util.h"
 
 namespace bodyshape::testing {

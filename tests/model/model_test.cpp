@@ -4,55 +4,20 @@
 
 #include <cstring>
 #include <fstream>
-#include <memory>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
-#include "bodyshape/io/mesh_io.h"
 #include "bodyshape/io/npz.h"
-#include "bodyshape/model/train.h"
-#include "bodyshape/synth/database.h"
-#include "bodyshape/synth/subject.h"
 #include "test_util.h"
+#include "train/train_fixtures.h"
 
 namespace bodyshape {
 namespace {
 
-// One small database (4 subjects × 3 postures in the 1605-vertex proxy topology) and one model
-// trained on it, shared by every test of this file.
-struct Fixture {
-  testing::TempDir dir;
-  std::unique_ptr<BodyFactory> factory;
-  Database db;
-  TrainResult trained;
-  std::filesystem::path model_file;
-};
-
-TrainOptions small_options() {
-  TrainOptions o;
-  o.assets_dir = testing::makehuman_dir();
-  o.landmark.canonical_landmarks = 100;  // few canonical-form sources: fast, enough for 1605 V
-  return o;
-}
+using Fixture = testing::SmallTrainedModel;
 
 const Fixture& fixture() {
-  static const std::unique_ptr<Fixture> f = [] {
-    auto x = std::make_unique<Fixture>();
-    x->factory = std::make_unique<BodyFactory>(testing::makehuman_dir());
-    DatabaseOptions o;
-    o.out = x->dir / "db";
-    o.subjects = 4;
-    o.postures = 3;
-    o.seed = 5;
-    o.resolution = "proxy:female1605";
-    generate_database(*x->factory, o);
-    x->db = read_database(o.out);
-    x->trained = train_model(x->db, small_options());
-    x->model_file = x->dir / "model.npz";
-    write_model(x->trained.model, x->model_file);
-    return x;
-  }();
-  return *f;
+  return testing::small_trained_model();
 }
 
 Eigen::MatrixXd dense(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
@@ -248,148 +213,6 @@ TEST(Model, CorruptFilesFailCleanly) {
   // The untouched file still reads (the rewrite helper itself is faithful).
   rewrite(f.model_file, t / "same.npz", "", nullptr);
   EXPECT_NO_THROW(read_model(t / "same.npz"));
-}
-
-TEST(Model, TrainingOnASmallDatabase) {
-  const Fixture& f = fixture();
-  const Model& m = f.trained.model;
-  EXPECT_EQ(f.trained.meshes, 12);
-  EXPECT_EQ(f.trained.standard_meshes, 4);
-  EXPECT_EQ(m.topology, "proxy:female1605");
-  EXPECT_EQ(m.shape_space.num_samples, 12);
-  EXPECT_GE(m.shape_space.explained_variance(), 0.7);
-  EXPECT_NO_THROW(m.rigged.validate());
-  // The template is the vertex mean of the standard-posture meshes, and its regressed joints
-  // are near the mean of their database joints (the regressor is affine, so this measures
-  // how well it reproduces the database's joints).
-  Vertices mean = Vertices::Zero(m.num_vertices(), 3);
-  Eigen::Matrix<double, kNumJoints, 3, Eigen::RowMajor> joints;
-  joints.setZero();
-  int standard = 0;
-  for (const DatabaseEntry& e : f.db.meshes) {
-    if (!e.standard) continue;
-    mean += read_mesh(e.file).V;
-    joints += e.joints;
-    ++standard;
-  }
-  mean /= standard;
-  joints /= standard;
-  EXPECT_LT((m.rigged.V - mean).cwiseAbs().maxCoeff(), 1e-12);
-  const double worst_joint = (m.rigged.skeleton.joints - joints).rowwise().norm().maxCoeff();
-  RecordProperty("worst_joint_mm", std::to_string(1000 * worst_joint));
-  EXPECT_LT(worst_joint, 0.005) << "worst joint " << worst_joint << " m";
-  // The landmarks are the proxy landmarks of subject_template.
-  const RiggedTemplate ref =
-      subject_template(*f.factory, make_subject(*f.factory, ShapeParameters{}), "proxy:female1605");
-  EXPECT_EQ(m.rigged.landmark_vertex, ref.landmark_vertex);
-  EXPECT_EQ(dense(m.rigged.weights), dense(ref.weights));
-  // Measurement levels of the proxy are ordered like the body's: chest above waist above hips.
-  const auto y = [&](int v) { return m.rigged.V(v, 1); };
-  EXPECT_GT(y(m.measurement.chest_level), y(m.measurement.waist_level));
-  EXPECT_GT(y(m.measurement.waist_level), y(m.measurement.hip_level));
-  EXPECT_FALSE(m.measurement.torso_faces.empty());
-  // Every training mesh projects into the space and back to finite coordinates.
-  const Mesh first = read_mesh(f.db.meshes[1].file);
-  EXPECT_NO_THROW(check_topology(m, first, "first"));
-  Mesh other = first;
-  other.F(3, 0) = other.F(3, 1);
-  EXPECT_THROW(check_topology(m, other, "other"), IOError);
-  Mesh fewer = first;
-  fewer.V.conservativeResize(fewer.V.rows() - 1, 3);
-  try {
-    check_topology(m, fewer, "scan.ply");
-    ADD_FAILURE() << "accepted";
-  } catch (const IOError& e) {
-    EXPECT_NE(std::string(e.what()).find("scan.ply"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("1605"), std::string::npos) << e.what();
-  }
-  // Bad options.
-  TrainOptions o = small_options();
-  o.variance_kept = 1.5;
-  EXPECT_THROW(train_model(f.db, o), InvalidInput);
-  o = small_options();
-  o.subjects = {7};
-  EXPECT_THROW(train_model(f.db, o), InvalidInput);
-  EXPECT_NE(f.trained.summary().find("components explain"), std::string::npos);
-}
-
-TEST(Model, SubjectLists) {
-  EXPECT_EQ(parse_subject_list("0-3,7"), (std::vector<int>{0, 1, 2, 3, 7}));
-  EXPECT_EQ(parse_subject_list("12, 2-2 ,5"), (std::vector<int>{2, 5, 12}));
-  for (const char* bad : {"", "a", "1,", "3-1", "1,1", "0-2,2", "-3", "1-2-3", "1.5", ",2"})
-    EXPECT_THROW(parse_subject_list(bad), InvalidInput) << bad;
-}
-
-TEST(Model, CliTrainAndInspect) {
-  const Fixture& f = fixture();
-  testing::TempDir t;
-  const std::string db = (f.dir / "db").string();
-  const std::string assets = " --assets \"" + testing::makehuman_dir().string() + "\"";
-  std::string out;
-  const std::string model = (t / "m.npz").string();
-  ASSERT_EQ(testing::run_cli("-q train --database \"" + db + "\" --out \"" + model +
-                                 "\" --subjects 0-2 --variance 0.8" + assets,
-                             &out),
-            0)
-      << out;
-  EXPECT_NE(out.find("components explain"), std::string::npos) << out;
-  EXPECT_NE(out.find("landmarks"), std::string::npos) << out;
-  ASSERT_EQ(testing::run_cli("inspect --json \"" + model + "\"", &out), 0) << out;
-  const nlohmann::json j = nlohmann::json::parse(out);
-  EXPECT_EQ(j["topology"], "proxy:female1605");
-  EXPECT_EQ(j["num_vertices"], 1605);
-  EXPECT_EQ(j["training"]["subjects"], nlohmann::json({0, 1, 2}));
-  EXPECT_EQ(j["training"]["num_meshes"], 9);
-  EXPECT_GE(j["shape_space"]["explained_variance"].get<double>(), 0.8);
-  EXPECT_EQ(j["landmarks"]["navel"]["vertex"],
-            f.trained.model.rigged.landmark_vertex[size_t(landmark_index("navel"))]);
-  ASSERT_EQ(testing::run_cli("inspect \"" + model + "\"", &out), 0) << out;
-  EXPECT_NE(out.find("format version 1"), std::string::npos) << out;
-  EXPECT_NE(out.find("head_top"), std::string::npos) << out;
-  EXPECT_NE(out.find("subjects: 0-2\n"), std::string::npos) << out;
-  // Bad subject lists and values: a clear error, no model.
-  const std::string base =
-      "train --database \"" + db + "\" --out \"" + (t / "bad.npz").string() + "\"" + assets;
-  EXPECT_EQ(testing::run_cli(base + " --subjects 0-x", &out), 1);
-  EXPECT_NE(out.find("\"0-x\""), std::string::npos) << out;
-  EXPECT_EQ(testing::run_cli(base + " --subjects 2,9", &out), 1);
-  EXPECT_NE(out.find("subject 9 is not in the database"), std::string::npos) << out;
-  EXPECT_EQ(testing::run_cli(base + " --variance 0", &out), 1);
-  EXPECT_NE(out.find("--variance"), std::string::npos) << out;
-  EXPECT_FALSE(std::filesystem::exists(t / "bad.npz"));
-  // inspect on a file that is not a model.
-  std::ofstream(t / "junk.npz") << "junk";
-  EXPECT_EQ(testing::run_cli("inspect \"" + (t / "junk.npz").string() + "\"", &out), 1);
-  EXPECT_NE(out.find("junk.npz"), std::string::npos) << out;
-}
-
-}  // namespace
-}  // namespace bodyshape
-
-namespace bodyshape {
-namespace {
-
-// Bone heat weights on the trained template (an option beside the asset weights): a valid
-// rigged template whose dominant bones mostly agree with the asset weights'.
-TEST(Model, TrainsWithBoneHeatWeights) {
-  const Fixture& f = fixture();
-  const TopologyData topo = topology_data(*f.factory, f.trained.model.topology);
-  const RiggedTemplate& t = f.trained.model.rigged;
-  const SkinWeights heat = template_weights(topo, t.V, t.skeleton, WeightsMethod::kBoneHeat);
-  ASSERT_EQ(heat.rows(), t.V.rows());
-  int agree = 0;
-  for (Eigen::Index j = 0; j < heat.rows(); ++j) {
-    Eigen::Index a = 0, b = 0;
-    Eigen::RowVectorXd(Eigen::MatrixXd(heat.row(j))).maxCoeff(&a);
-    Eigen::RowVectorXd(Eigen::MatrixXd(t.weights.row(j))).maxCoeff(&b);
-    agree += a == b;
-    EXPECT_NEAR(heat.row(j).sum(), 1.0, 1e-9);
-  }
-  const double share = double(agree) / double(heat.rows());
-  std::cout << "[ measured ] bone heat vs asset dominant bone: " << share * 100 << " %\n";
-  EXPECT_GT(share, 0.8);
-  EXPECT_EQ(parse_weights_method("bone-heat"), WeightsMethod::kBoneHeat);
-  EXPECT_THROW(parse_weights_method("heat"), InvalidInput);
 }
 
 }  // namespace

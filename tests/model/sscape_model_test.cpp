@@ -1,5 +1,5 @@
-// The S-SCAPE baseline's model file, its training from a database on the main method's template
-// stage, and `bodyshape train|inspect|fit --method sscape` (DESIGN §7).
+// The S-SCAPE baseline's model file (DESIGN §7): exact round trip, corrupt files and the other
+// kind of model file rejected.
 #include "bodyshape/model/sscape_model.h"
 
 #include <gtest/gtest.h>
@@ -8,10 +8,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
-#include "bodyshape/io/mesh_io.h"
 #include "bodyshape/io/npz.h"
-#include "bodyshape/synth/database.h"
-#include "bodyshape/synth/scan_set.h"
 #include "fit/model_fixtures.h"
 #include "test_util.h"
 
@@ -78,30 +75,6 @@ TEST(SscapeModelFile, RoundTripIsExact) {
   EXPECT_EQ(r.sscape.shape(c), m.sscape.shape(c));
 }
 
-// DESIGN §7: the two methods share the joint regressor, the weights, the landmark vertices and
-// the measurement template exactly (both are trained by the same template stage on the same
-// database), and the baseline keeps 97 % of the variance of the standard-posture meshes only.
-TEST(SscapeModelFile, SharesTheMainModelsParts) {
-  const SscapeModelFile& s = proxy_test_sscape_model();
-  const Model& m = proxy_test_model();
-  EXPECT_EQ(s.topology, m.topology);
-  EXPECT_EQ(dense(s.sscape.joint_regressor.weights), dense(m.joint_regressor.weights));
-  EXPECT_EQ(dense(s.sscape.rigged.weights), dense(m.rigged.weights));
-  EXPECT_EQ(s.sscape.rigged.landmark_vertex, m.rigged.landmark_vertex);
-  EXPECT_EQ(s.sscape.rigged.F, m.rigged.F);
-  EXPECT_EQ(s.measurement.torso_faces, m.measurement.torso_faces);
-  EXPECT_EQ(s.measurement.chest_level, m.measurement.chest_level);
-  EXPECT_EQ(s.measurement.waist_level, m.measurement.waist_level);
-  EXPECT_EQ(s.measurement.hip_level, m.measurement.hip_level);
-  EXPECT_EQ(s.sscape.num_samples, 8);  // the 8 standard-posture meshes, not all 24
-  EXPECT_GE(s.sscape.variances.sum() / s.sscape.total_variance, 0.97);
-  EXPECT_EQ(s.training["method"], "sscape");
-  EXPECT_EQ(s.training["num_meshes"], 24);
-  // The Procrustes mean of bodies that share the rest frame stays within a millimetre of the
-  // plain mean the main template is.
-  EXPECT_LT((s.sscape.rigged.V - m.rigged.V).rowwise().norm().maxCoeff(), 1e-3);
-}
-
 TEST(SscapeModelFile, CorruptAndMismatchedKindsAreRejected) {
   const TempDir t;
   write_sscape_model(proxy_test_sscape_model(), t / "s.npz");
@@ -139,117 +112,6 @@ TEST(SscapeModelFile, CorruptAndMismatchedKindsAreRejected) {
   // The untouched copy reads (the rewrite itself is faithful).
   rewrite(t / "s.npz", t / "same.npz", "");
   EXPECT_NO_THROW(read_sscape_model(t / "same.npz"));
-}
-
-// train --method sscape, inspect, fit --method sscape --mode postures, end to end on a small
-// database and two scans of a held-out subject.
-TEST(SscapeCli, TrainInspectFitPostures) {
-  const TempDir t;
-  DatabaseOptions d;
-  d.out = t / "db";
-  d.subjects = 4;
-  d.postures = 2;
-  d.seed = 21;
-  d.resolution = "proxy:female1605";
-  generate_database(testing::test_factory(), d);
-  const std::string assets = " --assets \"" + testing::makehuman_dir().string() + "\"";
-  const std::string model = (t / "s.npz").string();
-  std::string out;
-  ASSERT_EQ(testing::run_cli("-q train --method sscape --database \"" + d.out.string() +
-                                 "\" --out \"" + model + "\"" + assets,
-                             &out),
-            0)
-      << out;
-  EXPECT_NE(out.find("S-SCAPE"), std::string::npos) << out;
-  ASSERT_EQ(testing::run_cli("inspect --json \"" + model + "\"", &out), 0) << out;
-  const nlohmann::json j = nlohmann::json::parse(out);
-  EXPECT_EQ(j["format"], kSscapeModelFormatName);
-  EXPECT_EQ(j["pca"]["training_meshes"], 4);
-  EXPECT_GE(j["pca"]["explained_variance"].get<double>(), 0.97);  // the method's default
-  ASSERT_EQ(testing::run_cli("inspect \"" + model + "\"", &out), 0) << out;
-  EXPECT_NE(out.find("S-SCAPE baseline model"), std::string::npos) << out;
-
-  ScanSetOptions so;
-  so.out = t / "scans";
-  so.seed = 905;
-  so.resolution = "proxy:female1605";
-  generate_scan_set(testing::test_factory(), 2, so);
-  const ScanSetFiles set = read_scan_set(so.out);
-  std::string args = "-q fit --method sscape --mode postures --model \"" + model +
-                     "\" --landmarks \"" + (set.dir / "truth/landmarks.json").string() +
-                     "\" --out \"" + (t / "fit").string() + "\"";
-  for (const auto& s : set.scans) args += " \"" + s.string() + "\"";
-  ASSERT_EQ(testing::run_cli(args, &out), 0) << out;
-  for (const char* f :
-       {"result.json", "body_standard.ply", "frames/000.ply", "frames/001.ply", "motion.bvh"})
-    EXPECT_TRUE(std::filesystem::exists(t / "fit" / f)) << f;
-  nlohmann::json r;
-  std::ifstream(t / "fit/result.json") >> r;
-  EXPECT_EQ(r["method"], "sscape");
-  EXPECT_EQ(r["mode"], "postures");
-  EXPECT_EQ(r["frames"].size(), 2u);
-  EXPECT_EQ(r["frames_failed"], 0);
-  const SscapeModelFile m = read_sscape_model(model);
-  EXPECT_EQ(r["shape"]["coefficients"].size(), size_t(m.sscape.num_components()));
-  // The reported measurements are those of the written body by the model's template.
-  const Mesh body = read_mesh(t / "fit/body_standard.ply");
-  const Measurements mb = measure_standard_posture(body.V, m.measurement);
-  EXPECT_NEAR(r["measurements"]["height"].get<double>(), mb.height, 1e-6);
-  EXPECT_NEAR(r["measurements"]["waist"].get<double>(), mb.waist, 1e-6);
-  // Each frame's body is near its scan (a bare body, true landmarks).
-  for (const auto& f : r["frames"]) {
-    EXPECT_TRUE(f["landmarks_given"].get<bool>());
-    EXPECT_LT(f["mean_distance"].get<double>(), 0.02) << f["index"];
-  }
-  // The wrong kind of model, and --resume: clear errors.
-  const std::string main_model = (t / "m.npz").string();
-  write_model(proxy_test_model(), main_model);
-  std::string bad = args;
-  bad.replace(bad.find(model), model.size(), main_model);
-  EXPECT_EQ(testing::run_cli(bad, &out), 1);
-  EXPECT_NE(out.find("main method"), std::string::npos) << out;
-  EXPECT_EQ(testing::run_cli(args + " --resume", &out), 1);
-  EXPECT_NE(out.find("--resume is not supported"), std::string::npos) << out;
-}
-
-// Sequence mode: landmarks given on frame 0 only, later frames tracked from the previous
-// frame's fitted body; one shape for all frames.
-TEST(SscapeFit, SequenceTracksLandmarksFromThePreviousFrame) {
-  const TempDir t;
-  ScanSetOptions so;
-  so.out = t / "seq";
-  so.seed = 907;
-  so.resolution = "proxy:female1605";
-  so.scanner.voxel_size = 0.015;
-  // The first frames of the paper's 31-frame squat (small steps, as a sequence has).
-  generate_sequence(testing::test_factory(), Motion::kSquat, 31, so);
-  const ScanSetFiles set = read_scan_set(so.out);
-  std::vector<Mesh> scans;
-  for (size_t i = 0; i < 3; ++i) scans.push_back(read_mesh(set.scans[i]));
-  SscapeScansOptions o;
-  o.mode = FitMode::kSequence;
-  const FitRun run = fit_sscape_scans(proxy_test_sscape_model(), scans, {set.landmarks[0]}, o);
-  ASSERT_EQ(run.frames.size(), 3u);
-  EXPECT_EQ(run.failed, 0);
-  EXPECT_TRUE(run.frames[0].landmarks_given);
-  for (size_t i = 0; i < 3; ++i) {
-    const FrameFit& f = run.frames[i];
-    const double lm = (f.landmarks - set.landmarks[i]).rowwise().norm().mean();
-    const double truth = (f.body - read_mesh(set.truth_bodies[i]).V).rowwise().norm().mean();
-    std::cout << "[ measured ] S-SCAPE squat frame " << i << ": landmark error " << lm * 1000
-              << " mm, vertex error " << truth * 1000 << " mm, to scan " << f.mean_distance * 1000
-              << " mm\n";
-    if (i > 0) EXPECT_FALSE(f.landmarks_given);
-    EXPECT_LT(lm, 0.05) << i;     // tracked landmarks stay on their body part
-    EXPECT_LT(truth, 0.03) << i;  // a bare body: the fit is close to the truth
-  }
-  // One shape: every frame's body is the standard body posed.
-  EXPECT_EQ(run.shape.frames, (std::vector<int>{0, 1, 2}));
-  EXPECT_GT(run.shape.scale, 0);
-  // Postures mode without one landmark set per scan is bad input.
-  o.mode = FitMode::kPostures;
-  EXPECT_THROW(fit_sscape_scans(proxy_test_sscape_model(), scans, {set.landmarks[0]}, o),
-               InvalidInput);
 }
 
 }  // namespace

@@ -33,7 +33,7 @@
 
 #include "bodyshape/eval/plot.h"
 #include "bodyshape/fit/pipeline.h"
-#include "bodyshape/model/sscape_model.h"
+#include "bodyshape/sscape/pipeline.h"
 
 namespace bodyshape {
 

@@ -18,6 +18,7 @@
 #include "bodyshape/fit/posture_fit.h"
 #include "bodyshape/landmarks/landmarks.h"
 #include "bodyshape/mesh/mesh.h"
+#include "bodyshape/model/sscape_model.h"
 #include "bodyshape/skeleton/joint_regressor.h"
 #include "bodyshape/skeleton/rigged_template.h"
 
@@ -32,28 +33,6 @@ struct SscapeTrainOptions {
   int procrustes_iterations = 20;
   /// ... stopping when the mean moves by less than this (RMS over vertices, metres).
   double procrustes_tolerance = 1e-7;
-};
-
-struct SscapeModel {
-  /// V = the mean standard-posture body μ, F, skeleton regressed from μ, the skinning weights
-  /// and the landmark vertices (the same parts as the main method's template).
-  RiggedTemplate rigged;
-  JointRegressor joint_regressor;
-  Eigen::VectorXd mean;        ///< 3#V, vertex-major (x0 y0 z0 x1 ...), metres
-  Eigen::MatrixXd components;  ///< 3#V × c, orthonormal columns, same ordering as `mean`
-  Eigen::VectorXd variances;   ///< c, variance (m²) of the training set along each component
-  double total_variance = 0;   ///< sum of all variances of the training set (m²)
-  int num_samples = 0;         ///< training meshes
-
-  int num_components() const { return static_cast<int>(components.cols()); }
-  /// μ + U c as #V × 3.
-  Vertices shape(const Eigen::VectorXd& c) const;
-  /// The model's coefficients of a body in the model frame: Uᵀ (x − μ) (orthogonal projection).
-  Eigen::VectorXd project(const Vertices& V) const;
-  /// The rigged template of shape c: V = shape(c), skeleton regressed from it.
-  RiggedTemplate rigged_shape(const Eigen::VectorXd& c) const;
-  /// InvalidInput naming the inconsistency if the parts disagree in size.
-  void validate() const;
 };
 
 /// Rotation + translation taking `source` to `target` in the least-squares sense (Kabsch; both

@@ -1,5 +1,5 @@
 // Un-posing with the MakeHuman rig: bone motions and rest shape fitted together (see the comment
-// in measurements.h for why the shape prior is what makes the problem well posed).
+// in unpose_makehuman.h for why the shape prior is what makes the problem well posed).
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include "bodyshape/core/error.h"
-#include "bodyshape/measure/measurements.h"
 #include "bodyshape/synth/population.h"
 #include "bodyshape/synth/subject.h"
+#include "bodyshape/synth/unpose_makehuman.h"
 
 namespace bodyshape {
 

@@ -10,6 +10,7 @@
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/synth/population.h"
 #include "bodyshape/synth/subject.h"
+#include "bodyshape/synth/unpose_makehuman.h"
 #include "test_util.h"
 
 namespace bodyshape {

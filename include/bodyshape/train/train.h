@@ -90,7 +90,7 @@ struct TrainResult {
 TrainResult train_model(const Database& db, const TrainOptions& options = {});
 
 /// The training meshes and the rigged template: the first two stages of train_model, shared with
-/// train_sscape_model (sscape_model.h) so that both methods get the same joint regressor,
+/// train_sscape_model (sscape_train.h) so that both methods get the same joint regressor,
 /// skinning weights and landmark vertices from the same meshes (DESIGN §7).
 struct TemplateStage {
   std::vector<int> subjects;                  ///< training subjects, ascending

@@ -1,10 +1,11 @@
+#include "bodyshape/fit/unpose.h"
+
 #include <cmath>
 #include <numeric>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/posture_fit.h"
-#include "bodyshape/measure/measurements.h"
 
 namespace bodyshape {
 

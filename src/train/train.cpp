@@ -1,4 +1,4 @@
-#include "bodyshape/model/train.h"
+#include "bodyshape/train/train.h"
 
 #include <algorithm>
 #include <chrono>
