@@ -9,6 +9,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnanoflann-dev liblbfgspp-dev libembree-dev libopenvdb-dev libtbb-dev
   libboost-iostreams-dev  # OpenVDB 10 headers include Boost; Debian's libopenvdb-dev omits the dependency
+  libboost-dev  # Boost.Math (header only): the χ² quantile of the shape bound
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libcsv-dev python3-numpy ca-certificates
   chromium  # headless, for the report page's browser test (tests/report)

@@ -19,7 +19,7 @@ namespace {
 const CommandRegistrar kTrain(300, [](CLI::App& app) {
   struct Args {
     std::string database, out, subjects, assets;
-    double variance = -1;  // unset: 0.7 for ours, 0.97 for sscape
+    double variance = TrainOptions{}.variance_kept;
     std::string weights = "assets", method = "ours";
   };
   auto a = std::make_shared<Args>();
@@ -45,9 +45,9 @@ const CommandRegistrar kTrain(300, [](CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"assets", "bone-heat"}));
   cmd->add_option("--variance", a->variance,
-                  "Fraction of the shape variance the kept components explain, in (0, 1]; "
-                  "default depends on --method: 0.7 for ours (paper §4.2), 0.97 for sscape "
-                  "(DESIGN §7)");
+                  "Fraction of the shape variance the kept components explain, in (0, 1] "
+                  "(DESIGN §5 for ours, §7 for sscape; the paper keeps 0.7 for ours)")
+      ->capture_default_str();
   cmd->add_option("--subjects", a->subjects,
                   "Training subjects, e.g. \"0-9,12\" (default: all subjects of the database)");
   cmd->add_option("--assets", a->assets,
@@ -55,7 +55,7 @@ const CommandRegistrar kTrain(300, [](CLI::App& app) {
                   "(default: search)");
   cmd->callback([a] {
     const bool sscape = a->method == "sscape";
-    const double variance = a->variance >= 0 ? a->variance : sscape ? 0.97 : 0.7;
+    const double variance = a->variance;
     if (!(variance > 0 && variance <= 1))
       throw InvalidInput("train: --variance must be in (0, 1], not " + std::to_string(variance));
     TrainOptions o;

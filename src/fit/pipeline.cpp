@@ -84,6 +84,7 @@ FitOptions FitOptions::paper() {
   o.restriction.reconstruction.anchor_weight = 0;
   o.scale_source = ScaleSource::kShapeSpace;
   o.scan_smoothing_iterations = 0;
+  o.restriction.bound = 9;
   return o;
 }
 
@@ -105,8 +106,8 @@ void FitOptions::validate() const {
         "the landmark potential weights must be finite and non-negative");
   check(std::isfinite(prediction.motion_sigma) && prediction.motion_sigma >= 0,
         "the landmark motion prior must be finite and non-negative (metres)");
-  check(std::isfinite(restriction.bound) && restriction.bound > 0,
-        "the shape bound must be positive");
+  check(std::isfinite(restriction.bound) && restriction.bound >= 0,
+        "the shape bound must be a non-negative squared Mahalanobis distance (0: 3 sigma)");
   double sum = 0;
   for (double w : restriction.confidence) {
     check(std::isfinite(w) && w >= 0, "confidence weights must be finite and non-negative");
@@ -336,8 +337,9 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   // standard posture added 4 cm to the hip girth (docs/RESULTS.md, "Design decisions"). E_human
   // deforms the weighted mean of the restricted frame bodies, un-skinned, to that point (the
   // E_human of the frames, without their skeleton anchor: the un-skinned joints are what it
-  // corrects), then the result is scaled to s. Un-skinning removes the root transform, so the
-  // body lands on the template's place.
+  // corrects), then the result is scaled to s. Started from the data rather than from the
+  // template, it keeps what the space does not represent. Un-skinning removes the root
+  // transform, so the body lands on the template's place.
   Vertices fitted_standard = Vertices::Zero(model_.rigged.V.rows(), 3);
   Vertices start = Vertices::Zero(model_.rigged.V.rows(), 3);
   double wsum = 0;
@@ -351,7 +353,7 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   bool bounded = false;
   est.z_standard = bound_to_ellipsoid(
       model_.shape_space.project(fitted_standard, topo_, scale_of(fitted_standard)),
-      model_.shape_space.variances, ro.bound, &bounded);
+      model_.shape_space.variances, ro.bound_for(model_.shape_space.num_components()), &bounded);
   est.bounded = est.bounded || bounded;
   Vertices omega;
   double s_z = 0;

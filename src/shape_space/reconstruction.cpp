@@ -313,6 +313,10 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
   return res;
 }
 
+double RestrictionOptions::bound_for(Eigen::Index components) const {
+  return bound > 0 ? bound : mahalanobis_bound(3.0, components);
+}
+
 RestrictionResult restrict_to_shape_space(
     const ShapeSpace& space, const LaplaceTopology& topo, const std::vector<Vertices>& frames,
     const std::function<double(const Vertices&, const Faces&)>& average_geodesic_distance,
@@ -330,7 +334,8 @@ RestrictionResult restrict_to_shape_space(
     res.projections.push_back(space.project(T, topo, res.frame_scales.back()));
   }
   res.mean = mean_of_projections(res.projections, options.confidence);
-  res.z = bound_to_ellipsoid(res.mean, space.variances, options.bound, &res.bounded);
+  res.z = bound_to_ellipsoid(res.mean, space.variances, options.bound_for(space.num_components()),
+                             &res.bounded);
   Vertices omega;
   space.reconstruct(res.z, omega, res.scale);
   ReconstructionOptions ro = options.reconstruction;

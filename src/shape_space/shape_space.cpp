@@ -2,6 +2,8 @@
 // operations on it (paper §5.4).
 #include "bodyshape/shape_space/shape_space.h"
 
+#include <boost/math/distributions/chi_squared.hpp>
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <string>
@@ -126,6 +128,13 @@ double mahalanobis_squared(const Eigen::VectorXd& z, const Eigen::VectorXd& vari
   if (variances.size() > 0 && !(variances.minCoeff() > 0))
     throw InvalidInput("mahalanobis_squared: variances must be positive");
   return (z.array().square() / variances.array()).sum();
+}
+
+double mahalanobis_bound(double sigmas, Eigen::Index components) {
+  if (!(sigmas > 0) || !std::isfinite(sigmas) || components < 1)
+    throw InvalidInput("mahalanobis_bound: needs sigmas > 0 and at least one component");
+  const double p = std::erf(sigmas / std::sqrt(2.0));
+  return boost::math::quantile(boost::math::chi_squared(static_cast<double>(components)), p);
 }
 
 Eigen::VectorXd bound_to_ellipsoid(const Eigen::VectorXd& z, const Eigen::VectorXd& variances,

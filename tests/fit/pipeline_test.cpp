@@ -89,8 +89,8 @@ TEST(Pipeline, BareBodyInTheStandardPostureWithTrueLandmarks) {
     std::cout << "[ measured ] s from z: s " << e.scale << " m, height " << e.measurements.height
               << " m, chest " << e.measurements.chest << ", waist " << e.measurements.waist << "\n";
   }
-  // The 8-subject test model keeps 3 shape components: the restriction to its space, not the
-  // fit, limits the estimate, so the standard-posture height is held to 5 cm and the restricted
+  // The 8-subject test model's space is small: the restriction to it, not the fit, limits the
+  // estimate, so the standard-posture height is held to 5 cm and the restricted
   // frame body to 1.5 cm. The standard-posture body starts from the frame body un-skinned by its
   // fitted posture, whose root tilt and bone rotations compensate the template's other skeleton.
   EXPECT_NEAR(run.shape.measurements.height, m.height, 0.05);
@@ -231,6 +231,12 @@ TEST(Pipeline, OptionsAreHonouredAndOutOfRangeOptionsRefused) {
   refused(smoothing, "smoothing");
   EXPECT_THROW(FitOptions::preset("fast"), InvalidInput);
   EXPECT_EQ(FitOptions::preset("paper").scale_source, ScaleSource::kShapeSpace);
+  // The paper's bound is zᵀΣ⁻¹z ≤ 9 whatever the number of components; the default's grows with it.
+  EXPECT_DOUBLE_EQ(FitOptions::preset("paper").restriction.bound_for(40), 9.0);
+  EXPECT_GT(FitOptions{}.restriction.bound_for(40), 40.0);
+  FitOptions negative_bound;
+  negative_bound.restriction.bound = -1;
+  refused(negative_bound, "bound");
 }
 
 TEST(ScanInput, UnitsAreDetectedAndConverted) {

@@ -111,6 +111,32 @@ TEST(ShapeSpace, BoundMovesOutsidePointsOntoTheEllipsoidAlongTheRay) {
   EXPECT_THROW(mahalanobis_squared(Eigen::Vector2d(1, 1), var), InvalidInput);
 }
 
+TEST(ShapeSpace, MahalanobisBoundHoldsTheThreeSigmaMassInEveryDimension) {
+  const double p = std::erf(3 / std::sqrt(2.0));  // P(|x| ≤ 3σ) in one dimension
+  EXPECT_NEAR(mahalanobis_bound(3, 1), 9.0, 1e-9);
+  EXPECT_NEAR(mahalanobis_bound(2, 1), 4.0, 1e-9);
+  EXPECT_NEAR(mahalanobis_bound(3, 2), -2 * std::log(1 - p), 1e-9);  // χ²₂ is exponential
+  // Monte Carlo: the fraction of standard normal points of 12 dimensions inside the bound.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> N(0, 1);
+  const double b = mahalanobis_bound(3, 12);
+  const int n = 200000;
+  int inside = 0;
+  for (int i = 0; i < n; ++i) {
+    double m2 = 0;
+    for (int d = 0; d < 12; ++d) m2 += std::pow(N(rng), 2);
+    inside += m2 <= b;
+  }
+  EXPECT_NEAR(double(inside) / n, p, 4 * std::sqrt(p * (1 - p) / n));
+  EXPECT_GT(b, 12.0);  // above the mean zᵀΣ⁻¹z of the population
+  RestrictionOptions o;
+  EXPECT_DOUBLE_EQ(o.bound_for(12), b);
+  o.bound = 9;
+  EXPECT_DOUBLE_EQ(o.bound_for(12), 9.0);
+  EXPECT_THROW(mahalanobis_bound(0, 3), InvalidInput);
+  EXPECT_THROW(mahalanobis_bound(3, 0), InvalidInput);
+}
+
 TEST(ShapeSpace, WeightedMeanOfProjections) {
   const std::vector<Eigen::VectorXd> z{Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 2),
                                        Eigen::Vector2d(3, 3)};
@@ -261,7 +287,7 @@ TEST(ShapeSpace, RestrictionProjectsAveragesBoundsAndRescales) {
   const RestrictionResult r = restrict_to_shape_space(S, topo, frames, testing::proxy_scale, opt);
   ASSERT_EQ(r.frames.size(), 3u);
   EXPECT_LT((r.mean - mean_of_projections(r.projections, opt.confidence)).norm(), 1e-15);
-  EXPECT_LE(mahalanobis_squared(r.z, S.variances), 9.0 + 1e-9);
+  EXPECT_LE(mahalanobis_squared(r.z, S.variances), opt.bound_for(S.num_components()) + 1e-9);
   double before = 0, after = 0;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     EXPECT_NEAR(testing::proxy_scale(r.frames[i].V, topo.faces()), r.scale, 1e-9);

@@ -37,7 +37,7 @@ TEST(Model, TrainingOnASmallDatabase) {
   EXPECT_EQ(f.trained.standard_meshes, 4);
   EXPECT_EQ(m.topology, "proxy:female1605");
   EXPECT_EQ(m.shape_space.num_samples, 12);
-  EXPECT_GE(m.shape_space.explained_variance(), 0.7);
+  EXPECT_GE(m.shape_space.explained_variance(), TrainOptions{}.variance_kept);
   EXPECT_NO_THROW(m.rigged.validate());
   // The template is the vertex mean of the standard-posture meshes, and its regressed joints
   // are near the mean of their database joints (the regressor is affine, so this measures

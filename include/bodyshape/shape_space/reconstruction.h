@@ -101,8 +101,12 @@ struct ShapeSpace;
 
 /// Options of the restriction step (paper §5.4) over all frames jointly.
 struct RestrictionOptions {
-  /// Squared Mahalanobis bound (DESIGN §5: three standard deviations, 9; see bound_to_ellipsoid).
-  double bound = 9.0;
+  /// Squared Mahalanobis bound of paper §5.4 (see bound_to_ellipsoid), ≥ 0. 0 (default): three
+  /// standard deviations in the space's c dimensions, mahalanobis_bound(3, c) (DESIGN §5); the
+  /// paper's text, 9, is that for c = 1.
+  double bound = 0;
+  /// The bound for a space of `components` components.
+  double bound_for(Eigen::Index components) const;
   /// Per-frame confidence weights of paper §5.4 (empty: plain mean of the projections).
   std::vector<double> confidence;
   /// Options of each E_human minimisation; target_scale and average_geodesic_distance are set by

@@ -70,12 +70,18 @@ ShapeSpace train_shape_space(const std::vector<Vertices>& meshes, const std::vec
 double mahalanobis_squared(const Eigen::VectorXd& z, const Eigen::VectorXd& variances);
 
 /// The bound of paper §5.4 / DESIGN §5: if zᵀΣ⁻¹z > bound, move z along the line to the origin
-/// onto the ellipsoid zᵀΣ⁻¹z = bound; otherwise return z unchanged. The default bound 9 is three
-/// standard deviations, as the paper's text says ("at most three standard deviations from the
-/// origin"); its formula x^T(3Σ)^{-1}x = 1 would be √3 standard deviations, we follow the text.
-/// `moved` (if given) is set to whether z was moved.
+/// onto the ellipsoid zᵀΣ⁻¹z = bound; otherwise return z unchanged. The fit's bound is
+/// mahalanobis_bound(3, c) (three standard deviations in c dimensions); 9, the default here, is
+/// the paper's text read in one dimension. `moved` (if given) is set to whether z was moved.
 Eigen::VectorXd bound_to_ellipsoid(const Eigen::VectorXd& z, const Eigen::VectorXd& variances,
                                    double bound = 9.0, bool* moved = nullptr);
+
+/// The squared Mahalanobis bound that holds, in c dimensions, the probability mass of ±`sigmas`
+/// standard deviations in one (3σ: 99.73 %): the χ²_c quantile of erf(sigmas/√2). For c = 1 it
+/// is sigmas²; for c = 10 and 3σ it is 26.9. A held-out body of the population has zᵀΣ⁻¹z ≈ c,
+/// so a fixed bound of 9 would pull almost every body of a space with more than ten components
+/// towards the mean (DESIGN §5). Throws InvalidInput for c < 1 or sigmas ≤ 0.
+double mahalanobis_bound(double sigmas, Eigen::Index components);
 
 /// Mean of the projections (each length c), weighted by the per-frame confidence weights of
 /// paper §5.4 if `weights` is non-empty (non-negative, not all zero), plain mean otherwise.

@@ -54,8 +54,10 @@ SkinWeights template_weights(const TopologyData& topo, const Vertices& template_
                              WeightsMethod method = WeightsMethod::kAssets);
 
 struct TrainOptions {
-  /// Fraction of the shape variance the kept components explain (paper §4.2: "about 70%").
-  double variance_kept = 0.7;
+  /// Fraction of the shape variance the kept components explain, in (0, 1] (DESIGN §5: 97 %, as
+  /// the baseline's; the paper keeps "about 70%", paper §4.2, which holds the hip girth of a
+  /// held-out body only to about 3 cm).
+  double variance_kept = 0.97;
   /// Training subjects (indices of the database); empty = all. Each must exist and have a
   /// standard-posture mesh.
   std::vector<int> subjects;
