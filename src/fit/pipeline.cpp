@@ -6,6 +6,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/geodesic/fast_marching.h"
@@ -17,11 +18,6 @@
 namespace bodyshape {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 bool finite(const Posture& p) {
   return to_vector(p).allFinite();
@@ -172,7 +168,7 @@ void Fitter::shape_step(const ScanIndex& tree, FrameFit& f) const {
   if (options_.fit_shape) {
     const auto t0 = Clock::now();
     const ShapeFitResult sh = fit_shape(posed, model_.rigged.F, tree, options_.shape);
-    f.seconds.shape = since(t0);
+    f.seconds.shape = seconds_since(t0);
     f.shape_summary = sh.summary();
     if (sh.status == SolverStatus::kFailed || !sh.V.allFinite()) {
       f.failure = "shape fitting failed (" + f.shape_summary + ")";
@@ -230,7 +226,7 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     f.landmarks =
         predict_landmarks(model_.landmark_model, input, centre, options_.prediction).landmarks;
   }
-  f.seconds.landmarks = since(t0);
+  f.seconds.landmarks = seconds_since(t0);
 
   guarded(f, [&] {
     // Step 2 (paper §5.2): E_lnd from the previous frame's posture (frame 1 and static scans:
@@ -243,7 +239,7 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
         fit_posture_to_landmarks(model_.rigged, f.landmarks, init, options_.landmark_posture);
     const PostureFitResult nn =
         fit_posture_to_scan(model_.rigged, tree, lnd.posture, options_.posture);
-    f.seconds.posture = since(t0);
+    f.seconds.posture = seconds_since(t0);
     f.posture = nn.posture;
     f.posture_summary = "E_lnd: " + lnd.summary() + "; E_nn: " + nn.summary();
     if (lnd.status == SolverStatus::kFailed || nn.status == SolverStatus::kFailed ||
@@ -317,7 +313,7 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
       frame_target[k] = est.scale * r.frame_scales[k] / unposed[k];
   }
 
-  const double per_frame = since(t0) / static_cast<double>(fitted.size());
+  const double per_frame = seconds_since(t0) / static_cast<double>(fitted.size());
   for (size_t k = 0; k < est.frames.size(); ++k) {
     FrameFit& f = frames[static_cast<size_t>(est.frames[k])];
     f.body = r.frames[k].V;
@@ -365,7 +361,7 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   est.body_standard = reconstruct_from_coordinates(start, topo_, omega, rec).V;
   est.skeleton = model_.joint_regressor.apply(est.body_standard);
   est.measurements = measure_standard_posture(est.body_standard, model_.measurement);
-  est.seconds = since(t0);
+  est.seconds = seconds_since(t0);
   return est;
 }
 

@@ -3,22 +3,13 @@
 #include <chrono>
 #include <limits>
 
+#include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/scan_index.h"
 #include "bodyshape/geodesic/fast_marching.h"
 #include "bodyshape/geodesic/sampling.h"
 
 namespace bodyshape {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-}  // namespace
-
 FitRun fit_sscape_scans(const SscapeModelFile& model, const std::vector<Mesh>& scans,
                         const std::vector<LandmarkPositions>& given,
                         const SscapeScansOptions& options) {

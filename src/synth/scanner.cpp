@@ -28,16 +28,12 @@
 #include <openvdb/tree/LeafManager.h>
 #pragma GCC diagnostic pop
 
+#include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
 
 namespace bodyshape {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // ---------------------------------------------------------------------------------------------
 // Embree scene of a list of meshes (RAII).

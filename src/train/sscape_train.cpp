@@ -3,20 +3,11 @@
 #include <chrono>
 #include <sstream>
 
+#include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/synth/database.h"
 
 namespace bodyshape {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-}  // namespace
-
 std::string SscapeTrainResult::summary() const {
   std::ostringstream o;
   o.setf(std::ios::fixed);

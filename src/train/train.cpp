@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/geodesic/fast_marching.h"
 #include "bodyshape/io/assets.h"
@@ -19,12 +20,6 @@
 
 namespace bodyshape {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 std::string utc_now() {
   const std::time_t t = std::time(nullptr);
