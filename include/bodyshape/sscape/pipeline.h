@@ -31,9 +31,8 @@ struct SscapeScansOptions {
 /// and all scans are fitted jointly (fit_sscape: one shape, one posture per scan). `sequence`:
 /// `given[0]` are the first frame's landmarks; fit_sscape needs landmarks on every frame, so
 /// frame i ≥ 1 gets the landmark vertices of frame i−1's fitted body (fitted alone), snapped to
-/// scan i — the tracking by the previous posture that the main method's
-/// LandmarkTracking::kPreviousPosture does — and then all frames are fitted jointly with those
-/// landmarks. Per frame: landmarks, posture, body (posed), distances to the scan
+/// scan i (tracking by the previous frame's fit), and then all frames are fitted jointly with
+/// those landmarks. Per frame: landmarks, posture, body (posed), distances to the scan
 /// (distance_to_scan), seconds (tracking under "landmarks", the joint fit's time split evenly
 /// under "shape"). Shape: z = mean = the PCA coefficients, bounded = a coefficient at ±bound·σ,
 /// body_standard, skeleton, scale (average geodesic distance of body_standard) and the
