@@ -1,6 +1,8 @@
 // Shared helpers of the test suite.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <filesystem>
 #include <string>
 
@@ -28,5 +30,11 @@ class TempDir {
 /// Runs the built CLI with `args` (a shell-quoted string); returns its exit code, and its
 /// combined stdout+stderr in `output` if given.
 int run_cli(const std::string& args, std::string* output = nullptr);
+
+/// A row-major sparse matrix (skinning weights, joint regressors) as a dense one, for exact
+/// comparisons.
+inline Eigen::MatrixXd dense(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
+  return Eigen::MatrixXd(m);
+}
 
 }  // namespace bodyshape::testing

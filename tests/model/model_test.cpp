@@ -20,9 +20,7 @@ const Fixture& fixture() {
   return testing::small_trained_model();
 }
 
-Eigen::MatrixXd dense(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
-  return m;
-}
+using testing::dense;
 
 void expect_gaussians_equal(const Gaussian& a, const Gaussian& b) {
   EXPECT_EQ(a.mean, b.mean);

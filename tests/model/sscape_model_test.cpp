@@ -19,9 +19,7 @@ using testing::proxy_test_model;
 using testing::proxy_test_sscape_model;
 using testing::TempDir;
 
-Eigen::MatrixXd dense(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
-  return m;
-}
+using testing::dense;
 
 template <class Read>
 std::string read_error(const std::filesystem::path& p, Read read) {

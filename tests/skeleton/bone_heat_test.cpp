@@ -19,9 +19,7 @@
 namespace bodyshape {
 namespace {
 
-Eigen::MatrixXd dense(const SkinWeights& W) {
-  return Eigen::MatrixXd(W);
-}
+using testing::dense;
 
 // Rows sum to 1, entries in [0, 1], no entry below the drop threshold.
 void expect_partition_of_unity(const SkinWeights& W, double min_weight) {

@@ -20,9 +20,7 @@ using testing::proxy_test_model;
 using testing::proxy_test_sscape_model;
 using testing::TempDir;
 
-Eigen::MatrixXd dense(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
-  return m;
-}
+using testing::dense;
 
 // DESIGN §7: the two methods share the joint regressor, the weights, the landmark vertices and
 // the measurement template exactly (both are trained by the same template stage on the same

@@ -26,9 +26,7 @@ TrainOptions small_options() {
   return testing::small_train_options();
 }
 
-Eigen::MatrixXd dense(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
-  return m;
-}
+using testing::dense;
 
 TEST(Model, TrainingOnASmallDatabase) {
   const Fixture& f = fixture();
