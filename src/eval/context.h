@@ -14,6 +14,7 @@
 #include <optional>
 #include <sstream>
 
+#include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/fit_io.h"
@@ -401,21 +402,12 @@ class Context {
     metrics["fits"] = result.fits;
     metrics["failed_fits"] = result.failed_fits;
     metrics["seconds"] = result.seconds;
-    metrics["date"] = utc_now_string();
+    metrics["date"] = utc_now();
     metrics["bodyshape_version"] = BODYSHAPE_VERSION;
     result.metrics = metrics;
     write_text_atomic(out / "metrics.json", metrics.dump(2) + "\n");
     result.files.insert(result.files.begin(), out / "metrics.json");
     return result;
-  }
-
-  static std::string utc_now_string() {
-    const std::time_t now = std::time(nullptr);
-    std::tm tm{};
-    gmtime_r(&now, &tm);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return buf;
   }
 
   const BodyFactory& factory;

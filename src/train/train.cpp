@@ -21,15 +21,6 @@
 namespace bodyshape {
 namespace {
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 int nearest_vertex(const Vertices& V, const Eigen::RowVector3d& p) {
   Eigen::Index best = 0;
   (V.rowwise() - p).rowwise().squaredNorm().minCoeff(&best);
