@@ -4,6 +4,7 @@
 
 #include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/posture_fit.h"
+#include "bodyshape/fit/unpose.h"
 #include "bodyshape/skeleton/skinning.h"
 #include "bodyshape/sscape/sscape.h"
 #include "context.h"
@@ -206,13 +207,16 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
       }
 
       // The un-skinning: the true posed bodies back to the standard posture by the best
-      // postures (which also removes the root transform; its scale is put back).
+      // postures, on the subject's rig as step 4 does (which also removes the root transform;
+      // its scale is put back).
+      const SubjectRig own = fitter.subject_rig(posed_truth, best, {});
       std::vector<Vertices> unposed;
       std::vector<double> factor;
       for (int i = 0; i < K; ++i) {
-        unposed.push_back(unskin_vertices(posed_truth[size_t(i)], rigged.weights,
-                                          bone_transforms(rigged.skeleton, best[size_t(i)])));
-        factor.push_back(best[size_t(i)].scale);
+        unposed.push_back(
+            unskin_vertices(posed_truth[size_t(i)], own.rig.weights,
+                            bone_transforms(own.rig.skeleton, own.postures[size_t(i)])));
+        factor.push_back(own.postures[size_t(i)].scale);
       }
       const Vertices unposed_mean = mean_scaled(unposed, factor);
       record(kUnposing, centred_mm(unposed_mean, truth),

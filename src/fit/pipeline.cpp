@@ -81,6 +81,7 @@ FitOptions FitOptions::paper() {
   o.scale_source = ScaleSource::kShapeSpace;
   o.scan_smoothing_iterations = 0;
   o.restriction.bound = 9;
+  o.subject_skeleton = false;
   return o;
 }
 
@@ -253,6 +254,13 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
   return f;
 }
 
+SubjectRig Fitter::subject_rig(const std::vector<Vertices>& posed,
+                               const std::vector<Posture>& postures,
+                               const std::vector<double>& weights) const {
+  if (!options_.subject_skeleton) return SubjectRig{model_.rigged, postures};
+  return fit_subject_rig(model_.rigged, model_.joint_regressor, posed, postures, weights);
+}
+
 ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
                                const std::vector<Mesh>& scans) const {
   if (scans.size() != frames.size())
@@ -285,15 +293,15 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   est.mean = r.mean;
   est.bounded = r.bounded;
   est.scale_of_z = est.scale = r.scale;
-  // Frame k of `fitted`: its posture, its confidence weight, a mesh of it un-skinned to the
-  // standard posture (which also removes the root transform, scale included).
-  const auto posture = [&](size_t k) -> const Posture& {
-    return frames[static_cast<size_t>(est.frames[k])].posture;
-  };
+  // Frame k of `fitted`: its posture on the subject's rig, its confidence weight, a mesh of it
+  // un-skinned to the standard posture (which also removes the root transform, scale included).
+  std::vector<Posture> postures;
+  for (int i : est.frames) postures.push_back(frames[static_cast<size_t>(i)].posture);
+  const SubjectRig rig = subject_rig(fitted, postures, confidence);
+  const auto posture = [&](size_t k) -> const Posture& { return rig.postures[k]; };
   const auto weight = [&](size_t k) { return confidence.empty() ? 1.0 : confidence[k]; };
   const auto unskinned = [&](const Vertices& V, size_t k) {
-    return unskin_vertices(V, model_.rigged.weights,
-                           bone_transforms(model_.rigged.skeleton, posture(k)));
+    return unskin_vertices(V, rig.rig.weights, bone_transforms(rig.rig.skeleton, posture(k)));
   };
   // The fitted frames un-skinned: the scale source and the standard body's point use them.
   std::vector<Vertices> fitted_unskinned;

@@ -89,7 +89,17 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
   FitQuality q;
   q.shape_bounded = run.shape.bounded;
   std::array<double, 4> lo{1e9, 1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9, -1e9};
-  int measured = 0;
+  // The frame bodies in the standard posture, on the subject's rig as step 4 un-skins them.
+  std::vector<Vertices> bodies;
+  std::vector<Posture> postures;
+  for (const FrameFit& f : run.frames) {
+    if (!f.ok || f.body.rows() == 0) continue;
+    bodies.push_back(f.body);
+    postures.push_back(f.posture);
+  }
+  const SubjectRig rig =
+      bodies.empty() ? SubjectRig{model.rigged, {}} : fitter.subject_rig(bodies, postures, {});
+  size_t measured = 0;
   for (const FrameFit& f : run.frames) {
     const ScanIndex scan(scans[static_cast<size_t>(f.index)]);
     if (f.landmarks_given && landmarks_mirrored(f.landmarks, scan))
@@ -114,11 +124,11 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
       q.landmark_distance = lm;
       q.landmark_frame = f.index;
     }
-    // The frame body in the standard posture (root transform, scale included, removed; the
-    // scale put back) and its measurements.
-    Vertices standard = unskin_vertices(f.body, model.rigged.weights,
-                                        bone_transforms(model.rigged.skeleton, f.posture));
-    standard *= f.posture.scale;
+    // Its measurements in the standard posture (root transform removed, its scale put back).
+    const Posture& posture = rig.postures[measured];
+    Vertices standard =
+        unskin_vertices(f.body, rig.rig.weights, bone_transforms(rig.rig.skeleton, posture));
+    standard *= posture.scale;
     const Measurements m = measure_standard_posture(standard, model.measurement);
     const std::array<double, 4> v{m.height, m.chest, m.waist, m.hip};
     for (size_t k = 0; k < 4; ++k) {

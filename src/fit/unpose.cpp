@@ -1,11 +1,14 @@
 #include "bodyshape/fit/unpose.h"
 
+#include <Eigen/SparseCore>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/posture_fit.h"
+#include "bodyshape/skeleton/joint_regressor.h"
 
 namespace bodyshape {
 
@@ -39,6 +42,92 @@ UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t) {
     << " corresponding vertices (" << fit.summary() << "), RMS " << r.fit_rms * 1000 << " mm";
   r.summary = s.str();
   return r;
+}
+
+SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regressor,
+                           const std::vector<Vertices>& posed, const std::vector<Posture>& postures,
+                           const std::vector<double>& weights) {
+  if (posed.empty() || posed.size() != postures.size() ||
+      (!weights.empty() && weights.size() != posed.size()))
+    throw InvalidInput("fit_subject_rig: " + std::to_string(posed.size()) + " bodies, " +
+                       std::to_string(postures.size()) + " postures and " +
+                       std::to_string(weights.size()) + " weights");
+  for (const Vertices& V : posed)
+    if (V.rows() != t.V.rows() || !V.allFinite())
+      throw InvalidInput("fit_subject_rig: a body is not a finite mesh in the template topology");
+  const auto weight = [&](size_t k) { return weights.empty() ? 1.0 : weights[k]; };
+  double wsum = 0;
+  for (size_t k = 0; k < posed.size(); ++k) wsum += weight(k);
+  if (!(wsum > 0)) throw InvalidInput("fit_subject_rig: the weights are all zero");
+
+  // The posed joints of every body, and its bone lengths (posture invariant), averaged.
+  std::vector<Skeleton> joints;
+  for (const Vertices& V : posed) joints.push_back(regressor.apply(V));
+  std::array<double, kNumBones> length{};
+  for (size_t k = 0; k < posed.size(); ++k)
+    for (int b = 0; b < kNumBones; ++b)
+      length[size_t(b)] +=
+          weight(k) *
+          (joints[k].joints.row(kBoneTo[b]) - joints[k].joints.row(kBoneFrom[b])).norm() / wsum;
+  // The rest skeleton: the template's bone directions (the standard posture) with the subject's
+  // lengths, from the template's hips. Bones are ordered parents first.
+  Skeleton rest;
+  rest.joints.row(joint::kHips) = t.skeleton.joints.row(joint::kHips);
+  for (int b = 0; b < kNumBones; ++b) {
+    const Eigen::RowVector3d d =
+        t.skeleton.joints.row(kBoneTo[b]) - t.skeleton.joints.row(kBoneFrom[b]);
+    rest.joints.row(kBoneTo[b]) =
+        rest.joints.row(kBoneFrom[b]) + length[size_t(b)] * d.normalized();
+  }
+  // The skeleton as a rig of its joints: each joint moves rigidly with the bone it heads (or,
+  // for an end joint, ends), so a posture fitted to the posed joints is the subject's own.
+  RiggedTemplate joint_rig;
+  joint_rig.V = rest.joints;
+  joint_rig.F = Faces(1, 3);
+  joint_rig.F << 0, 1, 2;
+  joint_rig.skeleton = rest;
+  std::vector<Eigen::Triplet<double>> one_hot;
+  for (int j = 0; j < kNumJoints; ++j) {
+    int bone = 0;
+    for (int b = kNumBones - 1; b >= 0; --b)
+      if (kBoneTo[b] == j) bone = b;
+    for (int b = kNumBones - 1; b >= 0; --b)
+      if (kBoneFrom[b] == j) bone = b;
+    one_hot.emplace_back(j, bone, 1.0);
+  }
+  joint_rig.weights.resize(kNumJoints, kNumBones);
+  joint_rig.weights.setFromTriplets(one_hot.begin(), one_hot.end());
+  std::vector<int> all(static_cast<size_t>(kNumJoints));
+  std::iota(all.begin(), all.end(), 0);
+  std::vector<double> joint_weight(static_cast<size_t>(kNumJoints), 1.0);
+  joint_weight[joint::kFootL] = joint_weight[joint::kFootR] = 0;
+
+  SubjectRig s{t, {}};
+  s.rig.skeleton = rest;
+  s.rig.V = Vertices::Zero(t.V.rows(), 3);
+  const Eigen::RowVector3d hips = rest.joints.row(joint::kHips);
+  for (size_t k = 0; k < posed.size(); ++k) {
+    // From the template's posture at the subject's size (the twists about the bones, which the
+    // joints do not see, stay the template fit's).
+    Posture p = postures[k];
+    p.scale = 1;
+    const Vertices target = joints[k].joints;
+    p = fit_posture_to_points(joint_rig, all, target, p, {}, joint_weight).posture;
+    // The feet keep the template fit's orientation: a foot bone is too short for its regressed
+    // ends to give its direction (millimetres of error are degrees, and centimetres at the toes),
+    // while the foot's shape, which the template fit matched, varies little between people.
+    const BoneTransforms given = bone_transforms(t.skeleton, postures[k]);
+    const BoneTransforms mine = bone_transforms(rest, p);
+    for (int b : {bone::kFootL, bone::kFootR}) {
+      const Eigen::Matrix3d parent = mine[size_t(kBoneParent[b])].linear() / p.scale;
+      const Eigen::Matrix3d global = given[size_t(b)].linear() / postures[k].scale;
+      p.rotation[size_t(b)] = matrix_to_axis_angle(parent.transpose() * global);
+    }
+    s.postures.push_back(p);
+    const Vertices U = unskin_vertices(posed[k], t.weights, bone_transforms(rest, p));
+    s.rig.V += weight(k) / wsum * (((U.rowwise() - hips) * p.scale).rowwise() + hips);
+  }
+  return s;
 }
 
 }  // namespace bodyshape

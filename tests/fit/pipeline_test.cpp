@@ -233,6 +233,8 @@ TEST(Pipeline, OptionsAreHonouredAndOutOfRangeOptionsRefused) {
   EXPECT_EQ(FitOptions::preset("paper").scale_source, ScaleSource::kShapeSpace);
   // The paper's bound is zᵀΣ⁻¹z ≤ 9 whatever the number of components; the default's grows with it.
   EXPECT_DOUBLE_EQ(FitOptions::preset("paper").restriction.bound_for(40), 9.0);
+  EXPECT_FALSE(FitOptions::preset("paper").subject_skeleton);
+  EXPECT_TRUE(FitOptions::preset("default").subject_skeleton);
   EXPECT_GT(FitOptions{}.restriction.bound_for(40), 40.0);
   FitOptions negative_bound;
   negative_bound.restriction.bound = -1;

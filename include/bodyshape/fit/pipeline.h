@@ -21,6 +21,7 @@
 #include "bodyshape/fit/scan_index.h"
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/fit/shape_fit.h"
+#include "bodyshape/fit/unpose.h"
 #include "bodyshape/landmarks/landmark_prediction.h"
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/model/model.h"
@@ -86,6 +87,10 @@ struct FitOptions {
   /// (0 = the paper's E_human alone; DESIGN §5).
   RestrictionOptions restriction = default_restriction();
   ScaleSource scale_source = ScaleSource::kUnposedFrames;
+  /// Step 4 un-skins the frames to the standard posture on the subject's own skeleton, its
+  /// postures read from the frames' regressed joints (fit/unpose.h, fit_subject_rig); false =
+  /// on the template's skeleton by the step-2 postures, as the paper.
+  bool subject_skeleton = true;
   /// Sources of the average geodesic distance s of a mesh (farthest-point samples).
   int scale_sources = 64;
   /// Taubin λ|μ pairs (mesh/smoothing.h) applied to every scan before steps 1–3; 0 = the raw
@@ -173,6 +178,12 @@ class Fitter {
   /// its scan, `scans[i]` for frames[i]) and returns the shape estimate. InvalidInput if no frame
   /// succeeded.
   ShapeEstimate restrict(std::vector<FrameFit>& frames, const std::vector<Mesh>& scans) const;
+
+  /// The rig step 4 un-skins posed bodies (template topology) with: fit_subject_rig on the
+  /// model's template and joint regressor, or the template itself with `postures` when
+  /// FitOptions::subject_skeleton is off.
+  SubjectRig subject_rig(const std::vector<Vertices>& posed, const std::vector<Posture>& postures,
+                         const std::vector<double>& weights) const;
 
   /// Average geodesic distance of a mesh in the template topology (the scale s).
   double scale_of(const Vertices& V) const;

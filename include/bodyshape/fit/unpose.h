@@ -1,18 +1,42 @@
-// Un-posing with the template's own 17-bone skinning (DESIGN §10): a body in the template
-// topology in any posture brought to the standard posture for measuring.
+// Un-posing with the template's 17-bone skinning: a body in the template topology in any
+// posture brought to the standard posture for measuring (DESIGN §10), and the subject's own rig
+// that step 4 un-skins the fitted frames with (DESIGN §5).
 #pragma once
+
+#include <vector>
 
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/mesh/mesh.h"
+#include "bodyshape/skeleton/rigged_template.h"
 
 namespace bodyshape {
-
-struct RiggedTemplate;
 
 /// The template's 17-bone posture is fitted to the body with the known vertex correspondence
 /// (least squares over all vertices, fit/posture_fit.h), then every vertex is un-posed by
 /// inverting its blended skinning matrix, v = (Σ_k w_k B_k)⁻¹ v'. InvalidInput for a vertex count
 /// other than the template's or non-finite positions.
 UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t);
+
+struct JointRegressor;
+
+/// The template's skinning on one subject's own skeleton (DESIGN §5).
+struct SubjectRig {
+  /// The template's weights; the subject's rest skeleton; `V` the bodies un-skinned on it and
+  /// averaged (the standard-posture body at the subject's size).
+  RiggedTemplate rig;
+  std::vector<Posture> postures;  ///< one per body, on `rig.skeleton` (scale ≈ 1)
+};
+
+/// Postures fitted on the template's proportions bend the joints to make up for them (a tall
+/// subject's hips, knees and feet); un-skinning by them stretches or shortens the body by
+/// centimetres, in the standard posture too. Here the joints of every posed body (template
+/// topology) are regressed, the bone lengths averaged over the bodies with `weights` (empty:
+/// equal), and the rest skeleton built from the template's bone directions (the standard
+/// posture) and those lengths. Each body's posture is fitted to its own joints on that skeleton,
+/// from `postures` (the template fits, whose twists about the bones the joints do not see), and
+/// the body un-skinned by it. InvalidInput for mismatched counts or bodies.
+SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regressor,
+                           const std::vector<Vertices>& posed, const std::vector<Posture>& postures,
+                           const std::vector<double>& weights);
 
 }  // namespace bodyshape
