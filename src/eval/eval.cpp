@@ -58,11 +58,12 @@ const char* to_string(Experiment e) {
 
 EvalSizes default_sizes(Experiment e, bool quick) {
   EvalSizes s;
-  // One training database for all four experiments (so trained models are shared): the paper's
-  // MPI database has 114 subjects; 20 generated subjects × 4 postures keep a full run within
-  // an hour on 2 cores at proxy resolution. Quick: 8 × 2, the smallest that leaves the
+  // One training database for every protocol (so trained models are shared): the paper's
+  // size, 114 subjects (its MPI database) × 4 postures, trained in about 2 minutes at proxy
+  // resolution; the shape space's own representation error shrinks with the training population
+  // and a small one's components follow the clothes. Quick: 8 × 2, the smallest that leaves the
   // posture-invariant space and the S-SCAPE PCA more than one component each.
-  s.database_subjects = quick ? 8 : 20;
+  s.database_subjects = quick ? 8 : 114;
   s.database_postures = quick ? 2 : 4;
   s.canonical_landmarks = quick ? 150 : 300;  // 150 tracks as well (docs/RESULTS.md)
   switch (e) {
@@ -84,10 +85,7 @@ EvalSizes default_sizes(Experiment e, bool quick) {
       s.voxel = quick ? 0.02 : 0.01;
       break;
     case Experiment::kBudget:
-      // The paper's database size (114 subjects; trained in about 3 minutes at proxy
-      // resolution): the shape space's own representation error shrinks with the training
-      // population. Per population: held-out subjects in 5 postures, fitted jointly (DESIGN §11).
-      if (!quick) s.database_subjects = 114;
+      // Per population: held-out subjects in 5 postures, fitted jointly (DESIGN §11).
       s.test_subjects = quick ? 1 : 10;
       s.test_postures = quick ? 2 : 5;
       s.voxel = quick ? 0.02 : 0.005;

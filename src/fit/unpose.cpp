@@ -1,6 +1,8 @@
 #include "bodyshape/fit/unpose.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numeric>
@@ -11,6 +13,14 @@
 #include "bodyshape/skeleton/joint_regressor.h"
 
 namespace bodyshape {
+
+namespace {
+
+// The largest turn of a bone's orientation (radians) between the template's fit and the
+// subject's that fit_subject_rig accepts as making up for proportions.
+constexpr double kMaxBoneTurn = 1.0;
+
+}  // namespace
 
 UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t) {
   if (posed.rows() != t.V.rows()) {
@@ -60,15 +70,19 @@ SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regres
   for (size_t k = 0; k < posed.size(); ++k) wsum += weight(k);
   if (!(wsum > 0)) throw InvalidInput("fit_subject_rig: the weights are all zero");
 
-  // The posed joints of every body, and its bone lengths (posture invariant), averaged.
+  // The posed joints of every body, and its bone lengths (posture invariant): the median over
+  // the bodies, as the regressor, trained on standard-posture bodies, can be far off on a
+  // strongly bent one.
   std::vector<Skeleton> joints;
   for (const Vertices& V : posed) joints.push_back(regressor.apply(V));
   std::array<double, kNumBones> length{};
-  for (size_t k = 0; k < posed.size(); ++k)
-    for (int b = 0; b < kNumBones; ++b)
-      length[size_t(b)] +=
-          weight(k) *
-          (joints[k].joints.row(kBoneTo[b]) - joints[k].joints.row(kBoneFrom[b])).norm() / wsum;
+  for (int b = 0; b < kNumBones; ++b) {
+    std::vector<double> l;
+    for (const Skeleton& J : joints)
+      l.push_back((J.joints.row(kBoneTo[b]) - J.joints.row(kBoneFrom[b])).norm());
+    std::nth_element(l.begin(), l.begin() + std::ptrdiff_t(l.size() / 2), l.end());
+    length[size_t(b)] = l[l.size() / 2];
+  }
   // The rest skeleton: the template's bone directions (the standard posture) with the subject's
   // lengths, from the template's hips. Bones are ordered parents first.
   Skeleton rest;
@@ -106,6 +120,12 @@ SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regres
   s.rig.skeleton = rest;
   s.rig.V = Vertices::Zero(t.V.rows(), 3);
   const Eigen::RowVector3d hips = rest.joints.row(joint::kHips);
+  const auto unskinned = [&](size_t k, const Posture& p) -> Vertices {
+    const Vertices U = unskin_vertices(posed[k], t.weights, bone_transforms(rest, p));
+    return ((U.rowwise() - hips) * p.scale).rowwise() + hips;
+  };
+  std::vector<bool> trusted(posed.size(), true);
+  double trusted_weight = 0;
   for (size_t k = 0; k < posed.size(); ++k) {
     // From the template's posture at the subject's size (the twists about the bones, which the
     // joints do not see, stay the template fit's).
@@ -117,15 +137,36 @@ SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regres
     // ends to give its direction (millimetres of error are degrees, and centimetres at the toes),
     // while the foot's shape, which the template fit matched, varies little between people.
     const BoneTransforms given = bone_transforms(t.skeleton, postures[k]);
-    const BoneTransforms mine = bone_transforms(rest, p);
+    BoneTransforms mine = bone_transforms(rest, p);
     for (int b : {bone::kFootL, bone::kFootR}) {
       const Eigen::Matrix3d parent = mine[size_t(kBoneParent[b])].linear() / p.scale;
       const Eigen::Matrix3d global = given[size_t(b)].linear() / postures[k].scale;
       p.rotation[size_t(b)] = matrix_to_axis_angle(parent.transpose() * global);
     }
+    // The template fit's bones are off by the proportions only (a few tenths of a radian); a
+    // bone turned further from it means regressed joints that do not belong to this posture.
+    mine = bone_transforms(rest, p);
+    for (int b = 0; b < kNumBones; ++b) {
+      const Eigen::Matrix3d d = (given[size_t(b)].linear() / postures[k].scale).transpose() *
+                                (mine[size_t(b)].linear() / p.scale);
+      if (Eigen::AngleAxisd(d).angle() > kMaxBoneTurn) trusted[k] = false;
+    }
     s.postures.push_back(p);
-    const Vertices U = unskin_vertices(posed[k], t.weights, bone_transforms(rest, p));
-    s.rig.V += weight(k) / wsum * (((U.rowwise() - hips) * p.scale).rowwise() + hips);
+    if (!trusted[k]) continue;
+    s.rig.V += weight(k) * unskinned(k, p);
+    trusted_weight += weight(k);
+  }
+  // No body trusted: the template's rig, as given.
+  if (!(trusted_weight > 0)) return SubjectRig{t, postures};
+  s.rig.V /= trusted_weight;
+  // An untrusted body's posture: fitted to all its vertices on the rig the trusted ones built.
+  std::vector<int> vertices(static_cast<size_t>(t.V.rows()));
+  std::iota(vertices.begin(), vertices.end(), 0);
+  for (size_t k = 0; k < posed.size(); ++k) {
+    if (trusted[k]) continue;
+    Posture p = postures[k];
+    p.scale = 1;
+    s.postures[k] = fit_posture_to_points(s.rig, vertices, posed[k], p).posture;
   }
   return s;
 }

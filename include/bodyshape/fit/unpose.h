@@ -34,7 +34,11 @@ struct SubjectRig {
 /// equal), and the rest skeleton built from the template's bone directions (the standard
 /// posture) and those lengths. Each body's posture is fitted to its own joints on that skeleton,
 /// from `postures` (the template fits, whose twists about the bones the joints do not see), and
-/// the body un-skinned by it. InvalidInput for mismatched counts or bodies.
+/// the body un-skinned by it. The bone lengths are medians over the bodies; a body whose fitted
+/// bones turn more than 1 rad from the template fit's (the regressor, trained on standard-posture
+/// bodies, misplaced its joints: a strongly bent body) is left out of the rest body and its
+/// posture fitted to its vertices on the rig of the others. No body trusted: the template and
+/// `postures` as given. InvalidInput for mismatched counts or bodies.
 SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regressor,
                            const std::vector<Vertices>& posed, const std::vector<Posture>& postures,
                            const std::vector<double>& weights);
