@@ -30,11 +30,11 @@ struct SubjectRig {
 /// Postures fitted on the template's proportions bend the joints to make up for them (a tall
 /// subject's hips, knees and feet); un-skinning by them stretches or shortens the body by
 /// centimetres, in the standard posture too. Here the joints of every posed body (template
-/// topology) are regressed, the bone lengths averaged over the bodies with `weights` (empty:
-/// equal), and the rest skeleton built from the template's bone directions (the standard
-/// posture) and those lengths. Each body's posture is fitted to its own joints on that skeleton,
-/// from `postures` (the template fits, whose twists about the bones the joints do not see), and
-/// the body un-skinned by it. The bone lengths are medians over the bodies; a body whose fitted
+/// topology) are regressed, each bone's length is the median over the bodies, and the rest
+/// skeleton is built from the template's bone directions (the standard posture) and those
+/// lengths. Each body's posture is fitted to its own joints on that skeleton, from `postures`
+/// (the template fits, whose twists about the bones the joints do not see), and the rest body is
+/// the bodies un-skinned by them, averaged with `weights` (empty: equal). A body whose fitted
 /// bones turn more than 1 rad from the template fit's (the regressor, trained on standard-posture
 /// bodies, misplaced its joints: a strongly bent body) is left out of the rest body and its
 /// posture fitted to its vertices on the rig of the others. No body trusted: the template and
