@@ -20,6 +20,7 @@
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/mesh/primitives.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/synth/makehuman.h"
 
 namespace {
 
@@ -30,14 +31,7 @@ Mesh load_body() {
   const std::filesystem::path dir =
       env ? std::filesystem::path(env)
           : std::filesystem::path(BODYSHAPE_SOURCE_DIR) / ".." / "shared" / "makehuman";
-  MeshReadOptions ro;
-  ro.scale = 0.1;  // MakeHuman decimetres -> metres
-  const ObjData obj = read_obj(dir / "base" / "base.obj", ro);
-  std::vector<int> body_faces;
-  for (Eigen::Index f = 0; f < obj.mesh.F.rows(); ++f)
-    if (obj.group_names[static_cast<size_t>(obj.face_group[f])] == "body")
-      body_faces.push_back(static_cast<int>(f));
-  Mesh body = submesh(obj.mesh, body_faces);
+  Mesh body = read_base_body(dir).body();
   // Largest connected component (geodesics between components are undefined).
   int count = 0;
   const Eigen::VectorXi comp = connected_components(body.F, body.V.rows(), &count);

@@ -15,6 +15,7 @@
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/mesh/primitives.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/synth/makehuman.h"
 #include "bodyshape/synth/scanner.h"
 
 namespace {
@@ -59,14 +60,8 @@ std::vector<Mesh> makehuman_body() {
   const char* env = std::getenv("BODYSHAPE_ASSETS");
   const fs::path dir =
       env && *env ? fs::path(env) : fs::path(BODYSHAPE_SOURCE_DIR) / ".." / "shared" / "makehuman";
-  const fs::path obj = dir / "base" / "base.obj";
-  if (!fs::exists(obj)) return {};
-  const ObjData d = read_obj(obj, {.scale = 0.1});
-  std::vector<int> keep;
-  for (Eigen::Index f = 0; f < d.face_group.size(); ++f)
-    if (d.group_names[static_cast<std::size_t>(d.face_group(f))] == "body")
-      keep.push_back(static_cast<int>(f));
-  return {submesh(d.mesh, keep)};
+  if (!fs::exists(dir / "base" / "base.obj")) return {};
+  return {read_base_body(dir).body()};
 }
 
 std::vector<Mesh> subject(int which) {

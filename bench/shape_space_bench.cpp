@@ -8,10 +8,10 @@
 #include <cstdlib>
 #include <random>
 
-#include "../tests/shape_space/makehuman_body.h"
 #include "bodyshape/shape_space/laplace_coordinates.h"
 #include "bodyshape/shape_space/reconstruction.h"
 #include "bodyshape/shape_space/shape_space.h"
+#include "bodyshape/synth/makehuman.h"
 
 namespace bodyshape {
 namespace {
@@ -22,7 +22,7 @@ std::filesystem::path assets() {
 }
 
 const Mesh& body() {
-  static const Mesh m = testing::makehuman_body(assets());
+  static const Mesh m = read_base_body(assets()).body();
   return m;
 }
 

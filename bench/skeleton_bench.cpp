@@ -10,6 +10,7 @@
 #include "bodyshape/skeleton/bvh.h"
 #include "bodyshape/skeleton/makehuman_rig.h"
 #include "bodyshape/skeleton/posture_sampling.h"
+#include "bodyshape/synth/makehuman.h"
 
 namespace {
 
@@ -31,9 +32,7 @@ struct Data {
 const Data& data() {
   static const Data d = [] {
     Data x;
-    MeshReadOptions o;
-    o.scale = 0.1;
-    x.V = read_obj(assets() / "base" / "base.obj", o).mesh.V;
+    x.V = read_base_body(assets()).mesh.V;
     x.rig = read_makehuman_rig(assets() / "rigs" / "default.mhskel",
                                assets() / "rigs" / "default_weights.mhw", x.V.rows());
     x.skeleton = makehuman_skeleton(x.rig, x.V);
@@ -80,20 +79,7 @@ BENCHMARK(BM_Skin17Bones)->Unit(benchmark::kMillisecond);
 
 void BM_TorsoPenetrationCount(benchmark::State& state) {
   const Data& d = data();
-  const ObjData obj = [] {
-    MeshReadOptions o;
-    o.scale = 0.1;
-    return read_obj(assets() / "base" / "base.obj", o);
-  }();
-  const auto body =
-      std::find(obj.group_names.begin(), obj.group_names.end(), "body") - obj.group_names.begin();
-  std::vector<int> keep;
-  for (Eigen::Index f = 0; f < obj.mesh.F.rows(); ++f) {
-    if (obj.face_group[f] == body) keep.push_back(static_cast<int>(f));
-  }
-  Faces F(static_cast<Eigen::Index>(keep.size()), 3);
-  for (size_t i = 0; i < keep.size(); ++i)
-    F.row(static_cast<Eigen::Index>(i)) = obj.mesh.F.row(keep[i]);
+  const Faces F = read_base_body(assets()).body_faces;
   const TorsoPenetrationCheck check(d.V, F, d.w17);
   std::mt19937_64 rng(2);
   const Vertices posed =
@@ -106,18 +92,7 @@ BENCHMARK(BM_TorsoPenetrationCount)->Unit(benchmark::kMillisecond);
 // vertices): distances, Embree visibility rays, one sparse LDLT, 17 solves.
 void BM_BoneHeatFullBody(benchmark::State& state) {
   const Data& d = data();
-  MeshReadOptions o;
-  o.scale = 0.1;
-  const ObjData obj = read_obj(assets() / "base" / "base.obj", o);
-  const auto body =
-      std::find(obj.group_names.begin(), obj.group_names.end(), "body") - obj.group_names.begin();
-  std::vector<int> keep;
-  for (Eigen::Index f = 0; f < obj.mesh.F.rows(); ++f) {
-    if (obj.face_group[f] == body) keep.push_back(static_cast<int>(f));
-  }
-  Faces F(static_cast<Eigen::Index>(keep.size()), 3);
-  for (size_t i = 0; i < keep.size(); ++i)
-    F.row(static_cast<Eigen::Index>(i)) = obj.mesh.F.row(keep[i]);
+  const Faces F = read_base_body(assets()).body_faces;
   const Vertices V = d.V.topRows(13380);
   for (auto _ : state) {
     BoneHeatResult r = bone_heat_weights(V, F, d.skeleton);

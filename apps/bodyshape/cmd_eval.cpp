@@ -19,6 +19,7 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
                                          gnuplot = "gnuplot";
     bool quick = false;
     EvalSizes sizes;
+    std::uint64_t draw = 0;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
@@ -53,15 +54,21 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
       ->check(CLI::Range(2, 1000));
   cmd->add_option("--voxel", a->sizes.voxel, "Override: scanner voxel size, metres")
       ->check(CLI::Range(0.002, 0.05));
+  cmd->add_option("--draw", a->draw,
+                  "Which draw of the held-out subjects, motions and noise (E2-E4, budget): 0 is "
+                  "the recorded one, N adds 100000 N to their seeds; the training database and "
+                  "E1's split keep theirs")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
   cmd->add_option("--gnuplot", a->gnuplot, "The gnuplot program")->capture_default_str();
   cmd->add_option("--assets", a->assets, "MakeHuman assets folder (default: search)");
   cmd->footer(
-      "Sizes (full / --quick): training database 20 subjects x 4 postures / 8 x 2; E1 fits\n"
+      "Sizes (full / --quick): training database 114 subjects x 4 postures / 8 x 2; E1 fits\n"
       "every mesh / the standard one of the held-out half; E2 4 subjects x 5 postures at 5 mm /\n"
       "1 x 2 at 20 mm; E3 31 frames at 10 mm / 3 at 20 mm; E4 3 motions x 15 frames at 10 mm /\n"
       "3 x 2 at 20 mm; budget 4 populations x 10 subjects x 5 postures at 5 mm / 2 x 1 x 2 at\n"
       "20 mm. --quick also caps the fits' iterations (docs/EVAL.md). Seeds are fixed\n"
-      "(metrics.json records them).");
+      "(metrics.json records them); --draw picks other test subjects.");
   cmd->callback([a] {
     const Experiment e = parse_experiment(a->experiment);
     AssetsOptions ao;
@@ -76,6 +83,9 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
     o.resolution = a->resolution;
     o.sizes = a->sizes;
     o.model_cache = a->model_cache;
+    for (std::uint64_t* seed :
+         {&o.seeds.e2, &o.seeds.e3, &o.seeds.e4, &o.seeds.noise, &o.seeds.budget})
+      *seed += 100000 * a->draw;
     o.plot.gnuplot = a->gnuplot;
     std::unique_ptr<Progress> bar;
     std::string stage;

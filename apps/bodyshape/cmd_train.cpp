@@ -3,6 +3,8 @@
 // (docs/MODEL.md); with --method sscape the S-SCAPE baseline's model (DESIGN §7) instead, with
 // the same template stage.
 #include <iostream>
+#include <optional>
+#include <sstream>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/model/model.h"
@@ -16,10 +18,16 @@
 namespace bodyshape::cli {
 namespace {
 
+std::string shortest(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
 const CommandRegistrar kTrain(300, [](CLI::App& app) {
   struct Args {
     std::string database, out, subjects, assets;
-    double variance = TrainOptions{}.variance_kept;
+    std::optional<double> variance;  // unset: the method's default
     std::string weights = "assets", method = "ours";
   };
   auto a = std::make_shared<Args>();
@@ -46,8 +54,10 @@ const CommandRegistrar kTrain(300, [](CLI::App& app) {
       ->check(CLI::IsMember({"assets", "bone-heat"}));
   cmd->add_option("--variance", a->variance,
                   "Fraction of the shape variance the kept components explain, in (0, 1] "
-                  "(DESIGN §5 for ours, §7 for sscape; the paper keeps 0.7 for ours)")
-      ->capture_default_str();
+                  "(default " +
+                      shortest(TrainOptions{}.variance_kept) +
+                      " for ours, DESIGN §5, the paper keeps 0.7; " +
+                      shortest(SscapeTrainOptions{}.variance_kept) + " for sscape, §7)");
   cmd->add_option("--subjects", a->subjects,
                   "Training subjects, e.g. \"0-9,12\" (default: all subjects of the database)");
   cmd->add_option("--assets", a->assets,
@@ -55,7 +65,8 @@ const CommandRegistrar kTrain(300, [](CLI::App& app) {
                   "(default: search)");
   cmd->callback([a] {
     const bool sscape = a->method == "sscape";
-    const double variance = a->variance;
+    const double variance = a->variance.value_or(sscape ? SscapeTrainOptions{}.variance_kept
+                                                        : TrainOptions{}.variance_kept);
     if (!(variance > 0 && variance <= 1))
       throw InvalidInput("train: --variance must be in (0, 1], not " + std::to_string(variance));
     TrainOptions o;

@@ -9,6 +9,7 @@
 #include <optional>
 #include <sstream>
 
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/fit_io.h"
 #include "bodyshape/fit/pipeline.h"
@@ -29,31 +30,18 @@ namespace bodyshape {
 
 using namespace eval_internal;
 
+constexpr EnumNames<Experiment, 5> kExperimentNames{{{Experiment::kE1, "E1"},
+                                                     {Experiment::kE2, "E2"},
+                                                     {Experiment::kE3, "E3"},
+                                                     {Experiment::kE4, "E4"},
+                                                     {Experiment::kBudget, "budget"}}};
+
 Experiment parse_experiment(const std::string& name) {
-  std::string n = name;
-  for (char& c : n) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  if (n == "E1") return Experiment::kE1;
-  if (n == "E2") return Experiment::kE2;
-  if (n == "E3") return Experiment::kE3;
-  if (n == "E4") return Experiment::kE4;
-  if (n == "BUDGET") return Experiment::kBudget;
-  throw InvalidInput("unknown experiment \"" + name + "\" (E1, E2, E3, E4 or budget)");
+  return parse_enum(kExperimentNames, name, "experiment");
 }
 
 const char* to_string(Experiment e) {
-  switch (e) {
-    case Experiment::kE1:
-      return "E1";
-    case Experiment::kE2:
-      return "E2";
-    case Experiment::kE3:
-      return "E3";
-    case Experiment::kE4:
-      return "E4";
-    case Experiment::kBudget:
-      return "budget";
-  }
-  return "?";
+  return enum_name(kExperimentNames, e);
 }
 
 EvalSizes default_sizes(Experiment e, bool quick) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "bodyshape/core/clock.h"
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/geodesic/fast_marching.h"
@@ -38,18 +39,27 @@ void guarded(FrameFit& f, Steps&& steps) {
 
 }  // namespace
 
+constexpr EnumNames<FitMode, 2> kFitModeNames{
+    {{FitMode::kSequence, "sequence"}, {FitMode::kPostures, "postures"}}};
+
 FitMode parse_fit_mode(const std::string& name) {
-  if (name == "sequence") return FitMode::kSequence;
-  if (name == "postures") return FitMode::kPostures;
-  throw InvalidInput("unknown fit mode '" + name + "' (expected sequence or postures)");
+  return parse_enum(kFitModeNames, name, "fit mode");
+}
+const char* to_string(FitMode m) {
+  return enum_name(kFitModeNames, m);
 }
 
 const char* to_string(LabelSetCentre c) {
-  return c == LabelSetCentre::kPreviousPrediction ? "previous-prediction" : "extrapolated-fit";
+  constexpr EnumNames<LabelSetCentre, 2> names{
+      {{LabelSetCentre::kPreviousPrediction, "previous-prediction"},
+       {LabelSetCentre::kExtrapolatedFit, "extrapolated-fit"}}};
+  return enum_name(names, c);
 }
 
 const char* to_string(ScaleSource s) {
-  return s == ScaleSource::kShapeSpace ? "shape-space" : "unposed-frames";
+  constexpr EnumNames<ScaleSource, 2> names{
+      {{ScaleSource::kShapeSpace, "shape-space"}, {ScaleSource::kUnposedFrames, "unposed-frames"}}};
+  return enum_name(names, s);
 }
 
 PostureFitOptions FitOptions::lbfgs_posture_options() {
@@ -120,10 +130,6 @@ void FitOptions::validate() const {
   check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
   check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
         "scan smoothing must be 0 to 100 Taubin pairs");
-}
-
-const char* to_string(FitMode m) {
-  return m == FitMode::kSequence ? "sequence" : "postures";
 }
 
 void distance_to_scan(const Vertices& V, const ScanIndex& scan, double& mean, double& p95) {
@@ -309,16 +315,21 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   // Target s of every frame's body; r.frames[k] has s = r.scale.
   std::vector<double> frame_target(fitted.size(), r.scale);
   if (options_.scale_source == ScaleSource::kUnposedFrames) {
-    std::vector<double> unposed(fitted.size(), 0);
-    double sum = 0, wsum = 0;
+    // s of the weighted mean of the un-skinned frames, each with its posture's scale put back
+    // (DESIGN §5): a frame's own s also measures its skinning creases (the mean's is 1–1.5 %
+    // shorter), and the body it sizes is as smooth as the mean.
+    Vertices mean = Vertices::Zero(fitted_unskinned.front().rows(), 3);
+    double wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
-      unposed[k] = scale_of(fitted_unskinned[k]) * posture(k).scale;
-      sum += weight(k) * unposed[k];
+      const Vertices& U = fitted_unskinned[k];
+      mean += weight(k) * posture(k).scale * (U.rowwise() - U.colwise().mean());
       wsum += weight(k);
     }
-    if (wsum > 0) est.scale = sum / wsum;
-    for (size_t k = 0; k < fitted.size(); ++k)
-      frame_target[k] = est.scale * r.frame_scales[k] / unposed[k];
+    if (wsum > 0) est.scale = scale_of(mean / wsum);
+    for (size_t k = 0; k < fitted.size(); ++k) {
+      const double unposed = scale_of(fitted_unskinned[k]) * posture(k).scale;
+      frame_target[k] = est.scale * r.frame_scales[k] / unposed;
+    }
   }
 
   const double per_frame = seconds_since(t0) / static_cast<double>(fitted.size());

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "page.h"
@@ -13,13 +14,9 @@ namespace bodyshape {
 using namespace report_detail;
 
 const char* to_string(ReportKind k) {
-  switch (k) {
-    case ReportKind::kEvaluation:
-      return "evaluation";
-    case ReportKind::kFit:
-      return "fit";
-  }
-  return "unknown";
+  constexpr EnumNames<ReportKind, 2> names{
+      {{ReportKind::kEvaluation, "evaluation"}, {ReportKind::kFit, "fit"}}};
+  return enum_name(names, k);
 }
 
 std::string ReportResult::summary() const {

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/mesh/topology.h"
 #include "bodyshape/shape_space/shape_space.h"
@@ -165,15 +166,11 @@ struct NormalisedObjective {
 }  // namespace
 
 const char* to_string(ReconstructionStatus status) {
-  switch (status) {
-    case ReconstructionStatus::Converged:
-      return "converged";
-    case ReconstructionStatus::MaxIterations:
-      return "max iterations";
-    case ReconstructionStatus::LineSearchFailed:
-      return "line search failed";
-  }
-  return "unknown";
+  constexpr EnumNames<ReconstructionStatus, 3> names{
+      {{ReconstructionStatus::Converged, "converged"},
+       {ReconstructionStatus::MaxIterations, "max iterations"},
+       {ReconstructionStatus::LineSearchFailed, "line search failed"}}};
+  return enum_name(names, status);
 }
 
 double human_energy(const Vertices& V, const LaplaceTopology& topo, const Vertices& omega,

@@ -398,13 +398,58 @@ std::vector<std::pair<std::string, double>> modifier_target_weights(const Detail
 // The model
 
 struct MakeHumanModel::Impl {
-  ObjData base;
-  Faces body_faces;
+  BaseBody base;
   std::vector<Target> targets;
   std::map<std::string, int, std::less<>> target_index;  // relative path → targets[]
   std::vector<DetailModifier> modifiers;
   std::map<std::string, int, std::less<>> modifier_index;
 };
+
+Mesh BaseBody::body() const {
+  return {mesh.V.topRows(kMakeHumanBodyVertexCount), body_faces};
+}
+
+BaseBody read_base_body(const std::filesystem::path& assets_dir) {
+  const auto base_path = assets_dir / "base" / "base.obj";
+  MeshReadOptions ro;
+  ro.scale = kMakeHumanScale;
+  ObjData obj = read_obj(base_path, ro);
+  if (obj.mesh.num_vertices() != kMakeHumanVertexCount) {
+    throw IOError(base_path.string(), "expected " + std::to_string(kMakeHumanVertexCount) +
+                                          " vertices (hm08), found " +
+                                          std::to_string(obj.mesh.num_vertices()));
+  }
+  // The body: the triangles of group `body`, which must use exactly vertices 0..13379.
+  const auto g = std::find(obj.group_names.begin(), obj.group_names.end(), "body");
+  if (g == obj.group_names.end()) throw IOError(base_path.string(), "no group 'body'");
+  const int body_group = static_cast<int>(g - obj.group_names.begin());
+  std::vector<int> rows;
+  for (Eigen::Index f = 0; f < obj.mesh.num_faces(); ++f) {
+    if (obj.face_group(f) == body_group) rows.push_back(static_cast<int>(f));
+  }
+  BaseBody b;
+  b.body_faces.resize(static_cast<Eigen::Index>(rows.size()), 3);
+  std::vector<char> used(kMakeHumanBodyVertexCount, 0);
+  for (size_t k = 0; k < rows.size(); ++k) {
+    for (int c = 0; c < 3; ++c) {
+      const int v = obj.mesh.F(rows[k], c);
+      if (v < 0 || v >= kMakeHumanBodyVertexCount) {
+        throw IOError(base_path.string(), "group 'body' uses vertex " + std::to_string(v) +
+                                              " outside 0.." +
+                                              std::to_string(kMakeHumanBodyVertexCount - 1));
+      }
+      used[static_cast<size_t>(v)] = 1;
+      b.body_faces(static_cast<Eigen::Index>(k), c) = v;
+    }
+  }
+  if (std::find(used.begin(), used.end(), 0) != used.end()) {
+    throw IOError(base_path.string(), "group 'body' does not use every vertex 0..13379");
+  }
+  b.mesh = std::move(obj.mesh);
+  b.group_names = std::move(obj.group_names);
+  b.face_group = std::move(obj.face_group);
+  return b;
+}
 
 MakeHumanModel::~MakeHumanModel() = default;
 MakeHumanModel::MakeHumanModel(MakeHumanModel&&) noexcept = default;
@@ -414,40 +459,7 @@ MakeHumanModel::MakeHumanModel(const std::filesystem::path& assets_dir,
                                const MakeHumanModelOptions& options)
     : impl_(std::make_unique<Impl>()) {
   auto& d = *impl_;
-  const auto base_path = assets_dir / "base" / "base.obj";
-  MeshReadOptions ro;
-  ro.scale = kMakeHumanScale;
-  d.base = read_obj(base_path, ro);
-  if (d.base.mesh.num_vertices() != kMakeHumanVertexCount) {
-    throw IOError(base_path.string(), "expected " + std::to_string(kMakeHumanVertexCount) +
-                                          " vertices (hm08), found " +
-                                          std::to_string(d.base.mesh.num_vertices()));
-  }
-  // The body: the triangles of group `body`, which must use exactly vertices 0..13379.
-  const auto g = std::find(d.base.group_names.begin(), d.base.group_names.end(), "body");
-  if (g == d.base.group_names.end()) throw IOError(base_path.string(), "no group 'body'");
-  const int body_group = static_cast<int>(g - d.base.group_names.begin());
-  std::vector<int> rows;
-  for (Eigen::Index f = 0; f < d.base.mesh.num_faces(); ++f) {
-    if (d.base.face_group(f) == body_group) rows.push_back(static_cast<int>(f));
-  }
-  d.body_faces.resize(static_cast<Eigen::Index>(rows.size()), 3);
-  std::vector<char> used(kMakeHumanBodyVertexCount, 0);
-  for (size_t k = 0; k < rows.size(); ++k) {
-    for (int c = 0; c < 3; ++c) {
-      const int v = d.base.mesh.F(rows[k], c);
-      if (v < 0 || v >= kMakeHumanBodyVertexCount) {
-        throw IOError(base_path.string(), "group 'body' uses vertex " + std::to_string(v) +
-                                              " outside 0.." +
-                                              std::to_string(kMakeHumanBodyVertexCount - 1));
-      }
-      used[static_cast<size_t>(v)] = 1;
-      d.body_faces(static_cast<Eigen::Index>(k), c) = v;
-    }
-  }
-  if (std::find(used.begin(), used.end(), 0) != used.end()) {
-    throw IOError(base_path.string(), "group 'body' does not use every vertex 0..13379");
-  }
+  d.base = read_base_body(assets_dir);
 
   // Which targets to load: every macro target, plus the detail modifiers of the chosen groups
   // whose files exist (the asset subset has no face-detail targets).
@@ -512,7 +524,7 @@ Vertices MakeHumanModel::shape(const ShapeParameters& params) const {
 Mesh MakeHumanModel::body_mesh(const ShapeParameters& params) const {
   Mesh m;
   m.V = shape(params).topRows(kMakeHumanBodyVertexCount);
-  m.F = impl_->body_faces;
+  m.F = impl_->base.body_faces;
   return m;
 }
 
@@ -526,7 +538,7 @@ const Eigen::VectorXi& MakeHumanModel::face_group() const {
   return impl_->base.face_group;
 }
 const Faces& MakeHumanModel::body_faces() const {
-  return impl_->body_faces;
+  return impl_->base.body_faces;
 }
 
 std::vector<std::string> MakeHumanModel::modifier_names(std::string_view group) const {

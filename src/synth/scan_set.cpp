@@ -7,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
@@ -26,26 +27,17 @@ std::string ScanSetResult::summary() const {
   return s.str();
 }
 
+constexpr EnumNames<Motion, 4> kMotionNames{{{Motion::kSquat, "squat"},
+                                             {Motion::kWalk, "walk"},
+                                             {Motion::kKick, "kick"},
+                                             {Motion::kDance, "dance"}}};
+
 Motion parse_motion(const std::string& name) {
-  if (name == "squat") return Motion::kSquat;
-  if (name == "walk") return Motion::kWalk;
-  if (name == "kick") return Motion::kKick;
-  if (name == "dance") return Motion::kDance;
-  throw InvalidInput("unknown motion \"" + name + "\" (squat, walk, kick, dance)");
+  return parse_enum(kMotionNames, name, "motion");
 }
 
 const char* to_string(Motion m) {
-  switch (m) {
-    case Motion::kSquat:
-      return "squat";
-    case Motion::kWalk:
-      return "walk";
-    case Motion::kKick:
-      return "kick";
-    case Motion::kDance:
-      return "dance";
-  }
-  return "?";
+  return enum_name(kMotionNames, m);
 }
 
 namespace {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "bodyshape/core/clock.h"
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/geodesic/fast_marching.h"
 #include "bodyshape/io/assets.h"
@@ -29,14 +30,11 @@ int nearest_vertex(const Vertices& V, const Eigen::RowVector3d& p) {
 
 }  // namespace
 
+constexpr EnumNames<WeightsMethod, 2> kWeightsMethodNames{
+    {{WeightsMethod::kAssets, "assets"}, {WeightsMethod::kBoneHeat, "bone-heat"}}};
+
 const char* to_string(WeightsMethod m) {
-  switch (m) {
-    case WeightsMethod::kAssets:
-      return "makehuman-assets";
-    case WeightsMethod::kBoneHeat:
-      return "bone-heat";
-  }
-  return "?";
+  return enum_name(kWeightsMethodNames, m);
 }
 
 std::string model_topology_name(const std::string& database_topology) {
@@ -74,9 +72,7 @@ TopologyData topology_data(const BodyFactory& factory, const std::string& topolo
 }
 
 WeightsMethod parse_weights_method(const std::string& name) {
-  if (name == "assets") return WeightsMethod::kAssets;
-  if (name == "bone-heat") return WeightsMethod::kBoneHeat;
-  throw InvalidInput("unknown weights method '" + name + "' (expected assets or bone-heat)");
+  return parse_enum(kWeightsMethodNames, name, "weights method");
 }
 
 SkinWeights template_weights(const TopologyData& topo, const Vertices& template_V,

@@ -8,6 +8,7 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "bodyshape/synth/makehuman.h"
 #include "test_util.h"
 
 namespace bodyshape {
@@ -35,9 +36,7 @@ TEST(Landmarks, Hm08LandmarksAreOnTheBodyAndMirrorLeftRight) {
   EXPECT_EQ(t.num_vertices, 13380);
   std::set<int> unique(t.vertex.begin(), t.vertex.end());
   EXPECT_EQ(unique.size(), size_t(kNumLandmarks));
-  MeshReadOptions ro;
-  ro.scale = 0.1;
-  const ObjData base = read_obj(testing::makehuman_dir() / "base/base.obj", ro);
+  const BaseBody base = read_base_body(testing::makehuman_dir());
   const LandmarkPositions P = landmark_positions(base.mesh.V, t);
   // The figure faces +Z with its left at +X: every _l landmark has x > 0 and mirrors its _r.
   for (int k = 4; k < kNumLandmarks; k += 2) {

@@ -6,7 +6,7 @@
 
 #include "bodyshape/shape_space/laplace_coordinates.h"
 #include "bodyshape/shape_space/reconstruction.h"
-#include "shape_space/makehuman_body.h"
+#include "bodyshape/synth/makehuman.h"
 #include "shape_space/synthetic_shapes.h"
 #include "test_util.h"
 
@@ -14,7 +14,7 @@ namespace bodyshape {
 namespace {
 
 TEST(MakeHumanShape, LaplaceCoordinatesAreRigidInvariant) {
-  const Mesh body = testing::makehuman_body(testing::makehuman_dir());
+  const Mesh body = read_base_body(testing::makehuman_dir()).body();
   ASSERT_EQ(body.V.rows(), 13380);
   const LaplaceTopology topo(body.F, body.V.rows());
   const Vertices omega = laplace_coordinates(body.V, topo);
@@ -24,7 +24,7 @@ TEST(MakeHumanShape, LaplaceCoordinatesAreRigidInvariant) {
 }
 
 TEST(MakeHumanShape, ReconstructsTheBodyFromItsOwnCoordinates) {
-  const Mesh body = testing::makehuman_body(testing::makehuman_dir());
+  const Mesh body = read_base_body(testing::makehuman_dir()).body();
   const LaplaceTopology topo(body.F, body.V);  // longest-edge first neighbours
   const Vertices omega = laplace_coordinates(body.V, topo);
   // Starts: (a) Gaussian noise of 3 % of each vertex's shortest edge (fingers and toes have

@@ -109,6 +109,34 @@ TEST(MakeHumanTarget, RealFileFirstEntryInMetres) {
   EXPECT_FLOAT_EQ(t.delta(0, 2), -0.0002f);
 }
 
+TEST(MakeHumanBase, TheBaseBodyIsTheBodyGroupInMetres) {
+  const BaseBody b = read_base_body(makehuman_dir());
+  ASSERT_EQ(b.mesh.V.rows(), kMakeHumanVertexCount);
+  const Mesh body = b.body();
+  EXPECT_EQ(body.V.rows(), kMakeHumanBodyVertexCount);
+  EXPECT_EQ(body.F.maxCoeff(), kMakeHumanBodyVertexCount - 1);
+  const double height = body.V.col(1).maxCoeff() - body.V.col(1).minCoeff();
+  EXPECT_GT(height, 1.4);  // a standing adult in metres, not decimetres
+  EXPECT_LT(height, 2.1);
+}
+
+TEST(MakeHumanBase, AWrongBaseMeshIsAnErrorNamingTheFile) {
+  const testing::TempDir dir;
+  std::filesystem::create_directories(dir / "base");
+  {
+    std::ofstream f(dir / "base" / "base.obj");
+    f << "v 0 0 0\nv 1 0 0\nv 0 1 0\ng body\nf 1 2 3\n";
+  }
+  try {
+    read_base_body(dir.path());
+    FAIL() << "no exception";
+  } catch (const IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("base.obj"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("19158"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(read_base_body(dir / "missing"), IOError);
+}
+
 // --- Macro rules ----------------------------------------------------------------------------
 
 TEST(MakeHumanMacro, AgeMappingMatchesMakeHuman) {

@@ -11,6 +11,7 @@
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/mesh/primitives.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/synth/makehuman.h"
 #include "bodyshape/synth/subject.h"
 #include "test_util.h"
 
@@ -347,24 +348,11 @@ TEST(Scanner, RejectsBadOptions) {
   EXPECT_THROW(scan({broken}), InvalidInput);
 }
 
-// The MakeHuman base body (group "body" of base.obj, decimetres → metres), bare.
-Mesh makehuman_body() {
-  const ObjData obj = read_obj(testing::makehuman_dir() / "base" / "base.obj", {.scale = 0.1});
-  int body = -1;
-  for (std::size_t g = 0; g < obj.group_names.size(); ++g)
-    if (obj.group_names[g] == "body") body = static_cast<int>(g);
-  if (body < 0) throw Error("base.obj has no group 'body'");
-  std::vector<int> keep;
-  for (Eigen::Index f = 0; f < obj.face_group.size(); ++f)
-    if (obj.face_group(f) == body) keep.push_back(static_cast<int>(f));
-  return submesh(obj.mesh, keep);
-}
-
 TEST(Scanner, BareMakeHumanBodyScanLiesOnTheBody) {
   // The scan of the bare body lies within 5 mm (one voxel) of the body surface for 95 % of its
   // vertices, and the body vertices a camera sees lie inside or on the scan: the scanner adds no
   // surface that is not there and loses none that it sees.
-  const Mesh body = makehuman_body();
+  const Mesh body = read_base_body(testing::makehuman_dir()).body();
   ScannerOptions o;
   const BoundingBox box = bounding_box(body.V);
   const auto cams = scanner_cameras(box, o);

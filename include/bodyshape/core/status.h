@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include "bodyshape/core/enum_names.h"
+
 namespace bodyshape {
 
 enum class SolverStatus {
@@ -12,15 +14,10 @@ enum class SolverStatus {
 };
 
 inline const char* to_string(SolverStatus s) {
-  switch (s) {
-    case SolverStatus::kConverged:
-      return "converged";
-    case SolverStatus::kMaxIterations:
-      return "max_iterations";
-    case SolverStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
+  constexpr EnumNames<SolverStatus, 3> names{{{SolverStatus::kConverged, "converged"},
+                                              {SolverStatus::kMaxIterations, "max_iterations"},
+                                              {SolverStatus::kFailed, "failed"}}};
+  return enum_name(names, s);
 }
 
 /// Which solver minimises a least-squares energy of the posture (E_lnd, E_nn). The paper
@@ -35,7 +32,9 @@ enum class SolverKind {
 };
 
 inline const char* to_string(SolverKind s) {
-  return s == SolverKind::kLbfgs ? "lbfgs" : "normal-equations-lm";
+  constexpr EnumNames<SolverKind, 2> names{
+      {{SolverKind::kLbfgs, "lbfgs"}, {SolverKind::kNormalEquationsLm, "normal-equations-lm"}}};
+  return enum_name(names, s);
 }
 
 }  // namespace bodyshape

@@ -52,9 +52,10 @@ const char* to_string(LabelSetCentre c);
 enum class ScaleSource {
   /// Paper §5.4: s reconstructed from the shape-space point z.
   kShapeSpace,
-  /// The (confidence-weighted) mean s of the fitted frames un-skinned to the standard posture by
-  /// their fitted postures; each frame's body gets that s times its own posture factor
-  /// s_i(posed) / s_i(un-skinned). In the PCA s weighs like one Laplace coordinate, so a space of
+  /// s of the (confidence-weighted) mean of the fitted frames un-skinned to the standard posture
+  /// by their fitted postures (each with its posture's scale); each frame's body gets that s
+  /// times its own posture factor s_i(posed) / s_i(un-skinned). In the PCA s weighs like one
+  /// Laplace coordinate, so a space of
   /// few components reconstructs it poorly (DESIGN §5).
   kUnposedFrames,
 };

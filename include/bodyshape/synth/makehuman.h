@@ -35,6 +35,19 @@ inline constexpr int kMakeHumanVertexCount = 19158;
 /// The body proper is vertices 0 .. kMakeHumanBodyVertexCount−1 (OBJ group `body`).
 inline constexpr int kMakeHumanBodyVertexCount = 13380;
 
+/// base/base.obj of the MakeHuman assets, in metres, checked: 19158 vertices (hm08) and a group
+/// `body` whose triangles use exactly vertices 0..13379. The one reader of the base mesh.
+struct BaseBody {
+  Mesh mesh;  ///< every vertex (body first, then helpers), every triangle
+  std::vector<std::string> group_names;  ///< OBJ groups
+  Eigen::VectorXi face_group;            ///< per triangle of `mesh`, its index in group_names
+  Faces body_faces;                      ///< the triangles of group `body`
+  /// The body alone: vertices 0..13379 with body_faces.
+  Mesh body() const;
+};
+/// IOError naming the file if it is missing, malformed or not the hm08 base mesh.
+BaseBody read_base_body(const std::filesystem::path& assets_dir);
+
 // ---------------------------------------------------------------------------------------------
 // Targets
 

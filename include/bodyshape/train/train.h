@@ -47,17 +47,17 @@ TopologyData topology_data(const BodyFactory& factory, const std::string& topolo
 /// MakeHuman bodies more closely (tests/skeleton/bone_heat_test.cpp; docs/RESULTS.md).
 enum class WeightsMethod { kAssets, kBoneHeat };
 WeightsMethod parse_weights_method(const std::string& name);
-/// "makehuman-assets" or "bone-heat" (the name recorded in a model's training provenance).
+/// "assets" or "bone-heat" (also the name recorded in a model's training provenance).
 const char* to_string(WeightsMethod m);
 SkinWeights template_weights(const TopologyData& topo, const Vertices& template_V,
                              const Skeleton& skeleton,
                              WeightsMethod method = WeightsMethod::kAssets);
 
 struct TrainOptions {
-  /// Fraction of the shape variance the kept components explain, in (0, 1] (DESIGN §5: 97 %, as
-  /// the baseline's; the paper keeps "about 70%", paper §4.2, which holds the hip girth of a
-  /// held-out body only to about 3 cm).
-  double variance_kept = 0.97;
+  /// Fraction of the shape variance the kept components explain, in (0, 1] (DESIGN §5: 98.5 %;
+  /// the paper keeps "about 70%", paper §4.2, which holds the hip girth of a held-out body only
+  /// to about 3 cm).
+  double variance_kept = 0.985;
   /// Training subjects (indices of the database); empty = all. Each must exist and have a
   /// standard-posture mesh.
   std::vector<int> subjects;
