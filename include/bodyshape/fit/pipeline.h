@@ -55,8 +55,7 @@ enum class ScaleSource {
   /// s of the (confidence-weighted) mean of the fitted frames un-skinned to the standard posture
   /// by their fitted postures (each with its posture's scale); each frame's body gets that s
   /// times its own posture factor s_i(posed) / s_i(un-skinned). In the PCA s weighs like one
-  /// Laplace coordinate, so a space of
-  /// few components reconstructs it poorly (DESIGN §5).
+  /// Laplace coordinate, so a space of few components reconstructs it poorly (DESIGN §5).
   kUnposedFrames,
 };
 const char* to_string(ScaleSource s);
