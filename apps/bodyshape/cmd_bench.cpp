@@ -1,4 +1,4 @@
-// `bodyshape bench fit`: the end-to-end timing of issue "Fitting" (speed): a generated squat
+// `bodyshape bench fit`: the end-to-end timing of the fit: a generated squat
 // sequence (31 frames by default) fitted with the four steps, time per stage per frame, template
 // and scan sizes and peak memory, as a table on stdout and as bench.json / bench.csv; the
 // S-SCAPE baseline fitted to the same frames and timed in the same run (DESIGN §12).
@@ -68,9 +68,11 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
   fit->add_option("--resolution", a->resolution, "Template topology: full or proxy:NAME")
       ->capture_default_str();
   fit->add_option("--subjects", a->subjects, "Subjects of the generated training database")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   fit->add_option("--postures", a->postures, "Postures per training subject")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   fit->add_option("--seed", a->seed, "Seed of the test subject")->capture_default_str();
   fit->add_option("--sscape-model", a->sscape_model,
                   "S-SCAPE model for the baseline's timing (default: trained with the model)");

@@ -53,7 +53,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
       ->check(CLI::Range(1, 31));
   cmd->add_option("--voxel", a->voxel, "Scanner resolution of the sequence, metres")
       ->capture_default_str()
-      ->check(CLI::Range(0.002, 0.05));
+      ->check(finite_range(0.002, 0.05));
   cmd->add_option("--assets", a->assets, "MakeHuman assets folder (default: search)");
   cmd->callback([a] {
     AssetsOptions ao;

@@ -53,7 +53,7 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
   cmd->add_option("--frames", a->sizes.frames, "Override: frames per sequence (E3, E4)")
       ->check(CLI::Range(2, 1000));
   cmd->add_option("--voxel", a->sizes.voxel, "Override: scanner voxel size, metres")
-      ->check(CLI::Range(0.002, 0.05));
+      ->check(finite_range(0.002, 0.05));
   cmd->add_option("--draw", a->draw,
                   "Which draw of the held-out subjects, motions and noise (E2-E4, budget): 0 is "
                   "the recorded one, N adds 100000 N to their seeds; the training database and "

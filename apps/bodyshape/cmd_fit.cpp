@@ -118,7 +118,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "Given landmarks farther than this from the scan are an error (metres, "
                   "0.001 to 1)")
       ->capture_default_str()
-      ->check(CLI::Range(0.001, 1.0));
+      ->check(finite_range(0.001, 1.0));
   cmd->add_option("frames", a->frames, "Scans (PLY/OBJ), in order")
       ->required()
       ->check(CLI::ExistingFile);
@@ -147,12 +147,6 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
 
     // Inputs first, all of them, so a bad file stops the run before hours of fitting.
     std::vector<LandmarkPositions> given = read_landmarks(a->landmarks);
-    if (fo.mode == FitMode::kPostures && int(given.size()) != n)
-      throw IOError(a->landmarks, "has landmarks for " + std::to_string(given.size()) +
-                                      " scans; postures mode needs one set per scan (" +
-                                      std::to_string(n) + ")");
-    if (fo.mode == FitMode::kSequence && given.size() > 1 && !quiet)
-      std::cerr << "fit: sequence mode uses the landmarks of the first frame only\n";
     std::vector<Mesh> scans;
     std::vector<double> factors;
     for (const std::string& file : a->frames) {
@@ -161,24 +155,9 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
       scans.push_back(std::move(p.mesh));
       factors.push_back(p.unit_factor);
     }
-    // Landmarks in the scan's (wrong) unit: a file saying "m" but holding millimetres.
-    for (size_t i = 0; i < given.size() && i < scans.size(); ++i) {
-      const double h = given[i].col(1).maxCoeff() - given[i].col(1).minCoeff();
-      if (factors[i] != 1 && h * factors[i] > 0.2 && h * factors[i] < 2.5 && h > 2.5) {
-        given[i] *= factors[i];
-        std::cerr << "fit: landmarks of scan " << i << " were in the scan's units; converted\n";
-      }
-    }
-
-    // Left and right swapped in the landmark file would fit a body turned about (docs/FIT.md).
-    for (size_t i = 0; i < given.size() && i < scans.size(); ++i) {
-      if (fo.mode == FitMode::kSequence && i > 0) break;
-      if (landmarks_mirrored(given[i], ScanIndex(scans[i])))
-        throw IOError(a->landmarks,
-                      "the landmarks of scan " + std::to_string(i) + " (" + a->frames[i] +
-                          ") look mirrored: left and right are swapped (acromion, elbow, wrist, "
-                          "knee, ankle); swap each _l/_r pair");
-    }
+    for (const std::string& note : check_fit_landmarks(
+             given, scans, factors, a->frames, fo.mode == FitMode::kPostures, a->landmarks, true))
+      if (!quiet) std::cerr << "fit: " << note << "\n";
 
     // The model, then the output folder: taken only now, so that bad input never clears it
     // (--force).
@@ -240,9 +219,11 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
         save_frame_state(state, f, a->frames[size_t(f.index)], scans[size_t(f.index)], F);
       std::ostringstream note;
       if (resumed) note << "resumed ";
+      // The distance of T_i after step 3; result.json's mean_distance is that of the body after
+      // step 4, restricted to the shape space, and so larger (docs/FIT.md).
       if (f.ok)
         note << "frame " << f.index << ": " << f.seconds.total() << " s, " << f.mean_distance * 1000
-             << " mm to scan";
+             << " mm to scan after step 3";
       else
         note << "frame " << f.index << " FAILED";
       bar.update(f.index + 1, note.str());

@@ -83,8 +83,10 @@ const CommandRegistrar kMesh(500, [](CLI::App& app) {
   auto flags = std::make_shared<Flags>();
   info->add_option("MESH", flags->file, "Mesh file (.obj or .ply)")->required();
   info->add_option("--scale", flags->scale,
-                   "Multiply coordinates by this on load (MakeHuman files: 0.1 for metres)")
-      ->capture_default_str();
+                   "Multiply coordinates by this positive factor on load (MakeHuman files: 0.1 "
+                   "for metres)")
+      ->capture_default_str()
+      ->check(finite_range(1e-6, 1e6));
   info->callback([flags] { std::cout << mesh_info(flags->file, flags->scale).dump(2) << "\n"; });
 });
 

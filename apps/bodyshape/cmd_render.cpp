@@ -32,18 +32,26 @@ const CommandRegistrar kRender(600, [](CLI::App& app) {
                                  "over them, landmarks marked");
   cmd->add_option("meshes", args->meshes, "Body meshes (PLY/OBJ), drawn opaque")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--scan", args->scans, "Scan meshes drawn transparent over the bodies")
+  cmd->add_option("--scan", args->scans,
+                  "A scan mesh drawn transparent over the bodies (repeat for several)")
+      ->allow_extra_args(false)
       ->check(CLI::ExistingFile);
   cmd->add_option("--landmarks", args->landmarks, "Landmark JSON file to mark (first frame)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--out,-o", args->out, "Output PNG file")->required();
-  cmd->add_option("--views", args->views, "Views side by side: front, left, back, right")
+  cmd->add_option("--views", args->views,
+                  "Views side by side, comma separated: front, left, back, right")
       ->delimiter(',')
+      ->allow_extra_args(false)
       ->capture_default_str();
-  cmd->add_option("--width", args->width, "Pixels per view")->capture_default_str();
-  cmd->add_option("--height", args->height, "Pixels per view")->capture_default_str();
-  cmd->add_option("--scan-opacity", args->scan_opacity, "Opacity of scans in [0,1]")
-      ->check(CLI::Range(0.0f, 1.0f))
+  cmd->add_option("--width", args->width, "Pixels per view")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 4096));
+  cmd->add_option("--height", args->height, "Pixels per view")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 4096));
+  cmd->add_option("--scan-opacity", args->scan_opacity, "Opacity of scans")
+      ->check(finite_range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--title", args->title, "Text at the top left");
   cmd->callback([args] {

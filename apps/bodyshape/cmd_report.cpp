@@ -24,12 +24,12 @@ const CommandRegistrar kReport(650, [](CLI::App& app) {
   cmd->add_option("--title", o->title, "Page title (default: from metrics.json or the folder)");
   cmd->add_option("--max-rows", o->max_table_rows,
                   "CSV tables longer than this show their first rows and a note")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   cmd->add_option("--frames", o->render_frames,
                   "Fit folders: frames rendered with their scan overlaid (evenly spaced; 0: only "
                   "the standard posture)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, 1000))
       ->capture_default_str();
   cmd->add_option("--width", o->render_width, "Fit folders: render pixels per view")
       ->check(CLI::Range(16, 4096))
@@ -37,9 +37,14 @@ const CommandRegistrar kReport(650, [](CLI::App& app) {
   cmd->add_option("--height", o->render_height, "Fit folders: render pixels per view")
       ->check(CLI::Range(16, 4096))
       ->capture_default_str();
-  cmd->add_option("--scan-opacity", o->scan_opacity, "Fit folders: opacity of the scans in [0,1]")
-      ->check(CLI::Range(0.0f, 1.0f))
+  cmd->add_option("--scan-opacity", o->scan_opacity, "Fit folders: opacity of the scans")
+      ->check(finite_range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_option("--scans", o->scans_dir,
+                  "Fit folders: the folder the scan paths of result.json are relative to (where "
+                  "`bodyshape fit` ran; default: the current folder); scans outside it and the "
+                  "fit folder are not read")
+      ->check(CLI::ExistingDirectory);
   cmd->callback([o, dir, out] {
     ReportOptions opt = *o;
     opt.dir = *dir;

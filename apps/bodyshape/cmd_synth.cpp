@@ -1,9 +1,13 @@
 // `bodyshape synth ...`: generated data with ground truth — training databases, dressed scans
 // and motion sequences.
 #include <iostream>
+#include <numeric>
 
+#include "bodyshape/core/error.h"
 #include "bodyshape/io/assets.h"
+#include "bodyshape/io/output_folder.h"
 #include "bodyshape/synth/database.h"
+#include "bodyshape/synth/makehuman.h"
 #include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
 #include "commands.h"
@@ -11,6 +15,31 @@
 
 namespace bodyshape::cli {
 namespace {
+
+// The bytes `synth database` will write, from the sizes of its parts: a binary PLY per mesh (a
+// double triple per vertex, a uchar count and three ints per face, the header) and the mesh's
+// entry in database.json (its joints, about 1 kB), plus the subjects' entries.
+std::uintmax_t database_bytes(const BodyFactory& factory, const DatabaseOptions& o,
+                              std::uintmax_t* meshes, std::uintmax_t* vertices) {
+  const std::vector<int> schedule = o.postures > 0
+                                        ? std::vector<int>(size_t(o.subjects), o.postures)
+                                        : paper_posture_schedule(o.subjects);
+  *meshes = std::accumulate(schedule.begin(), schedule.end(), std::uintmax_t{0});
+  std::uintmax_t faces = 0;
+  if (o.resolution == "full") {
+    *vertices = kMakeHumanBodyVertexCount;
+    faces = 2 * *vertices;  // a closed triangle mesh has about twice as many faces as vertices
+  } else if (o.resolution.rfind("proxy:", 0) == 0) {
+    const Mesh& proxy = factory.proxy(factory.proxy_path(o.resolution.substr(6))).mesh;
+    *vertices = std::uintmax_t(proxy.V.rows());
+    faces = std::uintmax_t(proxy.F.rows());
+  } else {
+    throw InvalidInput("synth database: --resolution must be full or proxy:NAME, not \"" +
+                       o.resolution + "\"");
+  }
+  const std::uintmax_t per_mesh = 24 * *vertices + 13 * faces + 300 + 1000;
+  return *meshes * per_mesh + std::uintmax_t(o.subjects) * 2000;
+}
 
 const CommandRegistrar kSynth(200, [](CLI::App& app) {
   auto* synth =
@@ -25,7 +54,10 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
   auto* db = synth->add_subcommand(
       "database",
       "Generate a registered training database: many subjects in many postures, one topology");
-  db->add_option("--out,-o", a->out, "Output folder (database.json and meshes/*.ply)")->required();
+  db->add_option("--out,-o", a->out,
+                 "Output folder (database.json and meshes/*.ply); refused before anything is "
+                 "generated if its disk cannot hold the estimated size")
+      ->required();
   db->add_option("--subjects", a->db.subjects, "Number of subjects")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
@@ -43,7 +75,7 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
         "--random-fraction", a->db.random_posture_fraction,
         "Share of non-standard postures drawn at random within joint limits (the rest: CC0 poses)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_range(0.0, 1.0));
   db->add_option("--assets", a->assets,
                  "MakeHuman assets folder (default: search, see `bodyshape assets`)");
   db->callback([a] {
@@ -51,6 +83,12 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
     ao.dir = a->assets;
     const BodyFactory factory(assets_dir(ao));
     a->db.out = a->out;
+    std::uintmax_t meshes = 0, vertices = 0;
+    const std::uintmax_t bytes = database_bytes(factory, a->db, &meshes, &vertices);
+    require_free_space(a->out, bytes,
+                       std::to_string(meshes) + " meshes of " + std::to_string(vertices) +
+                           " vertices (--subjects " + std::to_string(a->db.subjects) +
+                           ", --postures " + std::to_string(a->db.postures) + ")");
     // The bar is made on the first report, when the total is known.
     bool started = false;
     std::unique_ptr<Progress> bar;
@@ -88,7 +126,7 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
         ->capture_default_str();
     c->add_option("--voxel", s.voxel, "Scanner resolution (TSDF voxel size), metres")
         ->capture_default_str()
-        ->check(CLI::Range(0.001, 0.05));
+        ->check(finite_range(0.001, 0.05));
     c->add_option("--assets", s.assets, "MakeHuman assets folder (default: search)");
   };
   auto run_scan = [](ScanArgs& s, bool sequence) {

@@ -57,7 +57,8 @@ const CommandRegistrar kTrain(300, [](CLI::App& app) {
                   "(default " +
                       shortest(TrainOptions{}.variance_kept) +
                       " for ours, DESIGN §5, the paper keeps 0.7; " +
-                      shortest(SscapeTrainOptions{}.variance_kept) + " for sscape, §7)");
+                      shortest(SscapeTrainOptions{}.variance_kept) + " for sscape, §7)")
+      ->check(finite_range(0.0, 1.0));
   cmd->add_option("--subjects", a->subjects,
                   "Training subjects, e.g. \"0-9,12\" (default: all subjects of the database)");
   cmd->add_option("--assets", a->assets,

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -25,5 +27,25 @@ struct GlobalFlags {
   bool quiet = false;  ///< no progress bars
 };
 GlobalFlags& global_flags();
+
+/// A check for floating-point options: a finite number in [lo, hi]. CLI::Range alone lets NaN
+/// through (every comparison with NaN is false), so "nan" and "inf" are refused here by name.
+inline CLI::Validator finite_range(double lo, double hi) {
+  std::ostringstream description;
+  description << "FLOAT in [" << lo << " - " << hi << "]";
+  return CLI::Validator(
+      [lo, hi](std::string& input) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(input, v)) return "'" + input + "' is not a number";
+        if (!std::isfinite(v)) return "'" + input + "' is not a finite number";
+        if (v < lo || v > hi) {
+          std::ostringstream m;
+          m << "value " << input << " is not in [" << lo << ", " << hi << "]";
+          return m.str();
+        }
+        return {};
+      },
+      description.str());
+}
 
 }  // namespace bodyshape::cli

@@ -63,16 +63,6 @@ enum RowIndex {
   kSscapeShapeSpace
 };
 
-// Mean body of meshes, each scaled about its centroid by factor[i].
-Vertices mean_scaled(const std::vector<Vertices>& V, const std::vector<double>& factor) {
-  Vertices sum = Vertices::Zero(V.front().rows(), 3);
-  for (size_t i = 0; i < V.size(); ++i) {
-    const Eigen::RowVector3d c = V[i].colwise().mean();
-    sum += ((V[i].rowwise() - c) * factor[i]).rowwise() + c;
-  }
-  return sum / static_cast<double>(V.size());
-}
-
 // Vertex distances (mm) after moving `a`'s centroid onto `b`'s.
 std::vector<double> centred_mm(const Vertices& a, const Vertices& b) {
   const Eigen::RowVector3d shift = b.colwise().mean() - a.colwise().mean();
@@ -210,15 +200,10 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
       // postures, on the subject's rig as step 4 does (which also removes the root transform;
       // its scale is put back).
       const SubjectRig own = fitter.subject_rig(posed_truth, best, {});
-      std::vector<Vertices> unposed;
-      std::vector<double> factor;
-      for (int i = 0; i < K; ++i) {
-        unposed.push_back(
-            unskin_vertices(posed_truth[size_t(i)], own.rig.weights,
-                            bone_transforms(own.rig.skeleton, own.postures[size_t(i)])));
-        factor.push_back(own.postures[size_t(i)].scale);
-      }
-      const Vertices unposed_mean = mean_scaled(unposed, factor);
+      Vertices unposed_mean = Vertices::Zero(truth.rows(), 3);
+      for (int i = 0; i < K; ++i)
+        unposed_mean += unskin_at_size(own.rig, own.postures[size_t(i)], posed_truth[size_t(i)]);
+      unposed_mean /= double(K);
       record(kUnposing, centred_mm(unposed_mean, truth),
              measure_standard_posture(unposed_mean, model.measurement));
 

@@ -23,17 +23,25 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A gnuplot double-quoted string (backslash and quote escaped; `noenhanced` is set wherever it
-// is used, so underscores and carets print as written).
-std::string quoted(const std::string& s) {
+// A string for the gnuplot script: single-quoted, where gnuplot interprets nothing (no backquote
+// command substitution, no escapes); a quote is doubled and a line break becomes a space.
+// `noenhanced` is set wherever it is used, so underscores and carets print as written.
+std::string script_string(const std::string& s) {
+  std::string r = "'";
+  for (char c : s) {
+    if (c == '\'') r += '\'';
+    r += c == '\n' ? ' ' : c;
+  }
+  return r + "'";
+}
+
+// A string column of the data file: double-quoted (a data file runs no commands), quote and
+// backslash escaped.
+std::string data_string(const std::string& s) {
   std::string r = "\"";
   for (char c : s) {
     if (c == '"' || c == '\\') r += '\\';
-    if (c == '\n') {
-      r += "\\n";
-      continue;
-    }
-    r += c;
+    r += c == '\n' ? ' ' : c;
   }
   return r + "\"";
 }
@@ -115,7 +123,7 @@ std::string plot_data(const Plot& plot) {
     for (const PlotSeries& s : plot.series) o << " | " << s.title << ": value error";
     o << "\n";
     for (size_t j = 0; j < plot.categories.size(); ++j) {
-      o << quoted(plot.categories[j]);
+      o << data_string(plot.categories[j]);
       for (const PlotSeries& s : plot.series)
         o << ' ' << s.y[j] << ' ' << (s.error.empty() ? 0.0 : s.error[j]);
       o << "\n";
@@ -141,9 +149,9 @@ std::string gnuplot_script(const Plot& plot, const std::string& name, const std:
   std::ostringstream o;
   o << "# Drawn by bodyshape eval. Redraw in this folder: gnuplot " << name << ".gp\n"
     << "set encoding utf8\n"
-    << "set title " << quoted(plot.title) << " noenhanced\n"
-    << "set xlabel " << quoted(plot.xlabel) << " noenhanced\n"
-    << "set ylabel " << quoted(plot.ylabel)
+    << "set title " << script_string(plot.title) << " noenhanced\n"
+    << "set xlabel " << script_string(plot.xlabel) << " noenhanced\n"
+    << "set ylabel " << script_string(plot.ylabel)
     << " noenhanced\n"
     // A key below the plot without a box: gnuplot's box there overlaps the x label.
     << "set key " << plot.legend_position << " noenhanced "
@@ -169,7 +177,7 @@ std::string gnuplot_script(const Plot& plot, const std::string& name, const std:
       p << (i ? ", \\\n     " : "") << (i ? "''" : data) << " using " << col;
       if (errors) p << ":" << col + 1;
       if (i == 0) p << ":xtic(1)";
-      p << " title " << quoted(plot.series[i].title);
+      p << " title " << script_string(plot.series[i].title);
     }
   } else {
     for (size_t i = 0; i < plot.series.size(); ++i) {
@@ -179,7 +187,7 @@ std::string gnuplot_script(const Plot& plot, const std::string& name, const std:
         p << " using 1:2:3 with yerrorlines";
       else
         p << " using 1:2 with " << (plot.points ? "linespoints" : "lines");
-      p << " lw 2 title " << quoted(s.title);
+      p << " lw 2 title " << script_string(s.title);
     }
   }
   p << "\n";

@@ -100,8 +100,8 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
       const FitOutcome f = c.fit(m, t, FitMode::kSequence, scans, {set.landmarks[0]},
                                  std::string("e3_") + cond.name, files);
       std::vector<double> fm(size_t(N), nan()), fs(size_t(N), nan()), ft(size_t(N), nan());
-      // Landmark tracking (issue 5: within 3 cm of the truth on average): the step-1 landmarks
-      // and the fitted T_i's landmark vertices, mean over the 14, per tracked frame.
+      // Landmark tracking against the truth: the step-1 landmarks and the fitted T_i's landmark
+      // vertices, mean over the 14, per tracked frame.
       std::vector<double> lp(size_t(N), nan()), lf(size_t(N), nan());
       std::vector<double> pooled;
       int failed = 0;

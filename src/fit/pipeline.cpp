@@ -321,8 +321,7 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     Vertices mean = Vertices::Zero(fitted_unskinned.front().rows(), 3);
     double wsum = 0;
     for (size_t k = 0; k < fitted.size(); ++k) {
-      const Vertices& U = fitted_unskinned[k];
-      mean += weight(k) * posture(k).scale * (U.rowwise() - U.colwise().mean());
+      mean += weight(k) * unskin_at_size(rig.rig, posture(k), fitted[k]);
       wsum += weight(k);
     }
     if (wsum > 0) est.scale = scale_of(mean / wsum);

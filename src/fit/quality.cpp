@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/fit/unpose.h"
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/skeleton/skinning.h"
 
@@ -125,11 +126,8 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
       q.landmark_frame = f.index;
     }
     // Its measurements in the standard posture (root transform removed, its scale put back).
-    const Posture& posture = rig.postures[measured];
-    Vertices standard =
-        unskin_vertices(f.body, rig.rig.weights, bone_transforms(rig.rig.skeleton, posture));
-    standard *= posture.scale;
-    const Measurements m = measure_standard_posture(standard, model.measurement);
+    const Measurements m = measure_standard_posture(
+        unskin_at_size(rig.rig, rig.postures[measured], f.body), model.measurement);
     const std::array<double, 4> v{m.height, m.chest, m.waist, m.hip};
     for (size_t k = 0; k < 4; ++k) {
       lo[k] = std::min(lo[k], v[k]);

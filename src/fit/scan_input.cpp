@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/fit/quality.h"
 #include "bodyshape/fit/scan_index.h"
 #include "bodyshape/mesh/topology.h"
 
@@ -93,8 +94,8 @@ LandmarkPositions snap_landmarks(const LandmarkPositions& given, const ScanIndex
     if (d > o.max_distance) {
       std::ostringstream s;
       s << source << ": landmark '" << kLandmarkNames[size_t(k)] << "' is " << d * 100
-        << " cm from the scan (more than " << o.max_distance * 100
-        << " cm): wrong scan, wrong units or a typo?";
+        << " cm from the scan (more than the " << o.max_distance * 100
+        << " cm of --max-landmark-distance): wrong scan, wrong units or a typo?";
       throw InvalidInput(s.str());
     }
     worst = std::max(worst, d);
@@ -110,6 +111,47 @@ LandmarkPositions landmarks_on_scan(const Vertices& V, const std::array<int, kNu
   for (int k = 0; k < kNumLandmarks; ++k)
     out.row(k) = scan.V().row(scan.nearest(V.row(vertex[size_t(k)]).transpose()));
   return out;
+}
+
+std::vector<std::string> check_fit_landmarks(std::vector<LandmarkPositions>& given,
+                                             const std::vector<Mesh>& scans,
+                                             const std::vector<double>& unit_factors,
+                                             const std::vector<std::string>& scan_names,
+                                             bool per_scan, const std::string& source,
+                                             bool source_is_file) {
+  const auto fail = [&](const std::string& problem) {
+    if (source_is_file) throw IOError(source, problem);
+    throw InvalidInput(source + ": " + problem);
+  };
+  if (scans.size() != unit_factors.size() || scans.size() != scan_names.size())
+    throw InvalidInput("check_fit_landmarks: " + std::to_string(scans.size()) + " scans, " +
+                       std::to_string(unit_factors.size()) + " unit factors, " +
+                       std::to_string(scan_names.size()) + " names");
+  const size_t n = scans.size();
+  if (given.empty()) fail("holds no landmark set");
+  std::vector<std::string> notes;
+  if (per_scan && given.size() != n)
+    fail("has landmarks for " + std::to_string(given.size()) +
+         " scans; postures mode needs one set per scan (" + std::to_string(n) + ")");
+  if (!per_scan && given.size() > 1)
+    notes.push_back("sequence mode uses the landmarks of the first frame only");
+  const size_t used = per_scan ? n : 1;
+  for (size_t i = 0; i < used && i < n; ++i) {
+    // Landmarks in the scan's (wrong) unit: a file saying "m" but holding millimetres.
+    const double f = unit_factors[i];
+    const double h = given[i].col(1).maxCoeff() - given[i].col(1).minCoeff();
+    if (f != 1 && h * f > 0.2 && h * f < 2.5 && h > 2.5) {
+      given[i] *= f;
+      notes.push_back("landmarks of scan " + std::to_string(i) +
+                      " were in the scan's units; converted");
+    }
+    // Left and right swapped would fit a body turned about (docs/FIT.md).
+    if (landmarks_mirrored(given[i], ScanIndex(scans[i])))
+      fail("the landmarks of scan " + std::to_string(i) + " (" + scan_names[i] +
+           ") look mirrored: left and right are swapped (acromion, elbow, wrist, knee, ankle); "
+           "swap each _l/_r pair");
+  }
+  return notes;
 }
 
 }  // namespace bodyshape

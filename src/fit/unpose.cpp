@@ -22,6 +22,12 @@ constexpr double kMaxBoneTurn = 1.0;
 
 }  // namespace
 
+Vertices unskin_at_size(const RiggedTemplate& rig, const Posture& posture, const Vertices& posed) {
+  const Eigen::RowVector3d hips = rig.skeleton.joints.row(joint::kHips);
+  const Vertices U = unskin_vertices(posed, rig.weights, bone_transforms(rig.skeleton, posture));
+  return ((U.rowwise() - hips) * posture.scale).rowwise() + hips;
+}
+
 UnposeResult unpose(const Vertices& posed, const RiggedTemplate& t) {
   if (posed.rows() != t.V.rows()) {
     throw InvalidInput("unpose: the body has " + std::to_string(posed.rows()) +
@@ -119,10 +125,8 @@ SubjectRig fit_subject_rig(const RiggedTemplate& t, const JointRegressor& regres
   SubjectRig s{t, {}};
   s.rig.skeleton = rest;
   s.rig.V = Vertices::Zero(t.V.rows(), 3);
-  const Eigen::RowVector3d hips = rest.joints.row(joint::kHips);
-  const auto unskinned = [&](size_t k, const Posture& p) -> Vertices {
-    const Vertices U = unskin_vertices(posed[k], t.weights, bone_transforms(rest, p));
-    return ((U.rowwise() - hips) * p.scale).rowwise() + hips;
+  const auto unskinned = [&](size_t k, const Posture& p) {
+    return unskin_at_size(s.rig, p, posed[k]);
   };
   std::vector<bool> trusted(posed.size(), true);
   double trusted_weight = 0;

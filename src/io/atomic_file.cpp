@@ -16,6 +16,12 @@ void write_file_atomic(const fs::path& path, const std::function<void(std::ostre
   if (path.empty()) throw IOError("<empty path>", "no output file name given");
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   std::error_code ec;
+  // Checked before anything is written: the rename would fail only after all the work.
+  if (fs::is_directory(path, ec))
+    throw IOError(path.string(), "is a folder, not a file; give the name of a file to write");
+  if (fs::exists(parent, ec) && !fs::is_directory(parent, ec))
+    throw IOError(path.string(),
+                  "cannot be written: " + parent.string() + " is a file, not a folder");
   fs::create_directories(parent, ec);
   if (ec)
     throw IOError(path.string(), "cannot create folder " + parent.string() + ": " + ec.message());
@@ -35,7 +41,9 @@ void write_file_atomic(const fs::path& path, const std::function<void(std::ostre
     out.close();
     if (out.fail()) throw IOError(path.string(), "closing the file failed");
     fs::rename(tmp, path, ec);
-    if (ec) throw IOError(path.string(), "cannot rename the temporary file: " + ec.message());
+    if (ec)
+      throw IOError(path.string(),
+                    "cannot be replaced (" + ec.message() + "); the new contents were not written");
   } catch (...) {
     fs::remove(tmp, ec);
     throw;

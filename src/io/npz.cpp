@@ -265,10 +265,29 @@ NpzReader::NpzReader(const std::filesystem::path& path) : path_(path) {
     // that read must return 0 (end) — -1 is a CRC mismatch, > 0 more data than the header says.
     // Without it a flipped byte that still inflates to the stated size would go unnoticed.
     std::uint8_t extra = 0;
-    const bool ok = got == static_cast<zip_int64_t>(st.size) && zip_fread(zf, &extra, 1) == 0;
-    const std::string ferr = ok ? "" : zip_file_strerror(zf);
+    std::string damage;  // empty: the member is intact
+    // libzip's text for the member's error; it can be "No error" when the inflated stream
+    // merely ends early, which says nothing.
+    const auto zip_reason = [zf] {
+      const std::string e = zip_file_strerror(zf);
+      return e.empty() || e == "No error" ? std::string("its compressed data is damaged") : e;
+    };
+    if (got < 0) {
+      damage = zip_reason();
+    } else if (got != static_cast<zip_int64_t>(st.size)) {
+      damage = "it holds " + std::to_string(got) + " of the " + std::to_string(st.size) +
+               " bytes its header states";
+    } else {
+      const zip_int64_t more = zip_fread(zf, &extra, 1);
+      if (more < 0)
+        damage = zip_reason();
+      else if (more > 0)
+        damage = "it holds more bytes than its header states";
+    }
     zip_fclose(zf);
-    if (!ok) throw IOError(where, "member " + name + " is corrupt (" + ferr + ")");
+    if (!damage.empty())
+      throw IOError(where, "member " + name + " is corrupt (" + damage +
+                               "); the file is damaged: write it again or copy it anew");
     if (name.size() > 4 && name.substr(name.size() - 4) == ".npy") {
       arrays_[name.substr(0, name.size() - 4)] = decode_npy(bytes, where + ":" + name);
     } else {

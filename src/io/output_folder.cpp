@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <system_error>
 
@@ -60,6 +61,34 @@ OutputFolder::OutputFolder(const fs::path& path, Mode mode) : path_(path) {
 
 OutputFolder::~OutputFolder() {
   if (fd_ >= 0) ::close(fd_);  // releases the lock
+}
+
+std::string format_bytes(double bytes) {
+  static const char* const kUnits[] = {"B", "kB", "MB", "GB", "TB", "PB", "EB"};
+  int u = 0;
+  while (bytes >= 1000 && u < 6) {
+    bytes /= 1000;
+    ++u;
+  }
+  char text[32];
+  std::snprintf(text, sizeof text, u == 0 ? "%.0f %s" : "%.1f %s", bytes, kUnits[u]);
+  return text;
+}
+
+void require_free_space(const fs::path& folder, std::uintmax_t bytes, const std::string& what) {
+  fs::path probe = fs::absolute(folder);
+  std::error_code ec;
+  while (!fs::exists(probe, ec) && probe.has_parent_path() && probe != probe.parent_path())
+    probe = probe.parent_path();
+  const fs::space_info space = fs::space(probe, ec);
+  if (ec)
+    throw IOError(folder.string(),
+                  "cannot tell the free space of " + probe.string() + " (" + ec.message() + ")");
+  if (space.available < bytes)
+    throw IOError(folder.string(),
+                  "needs about " + format_bytes(double(bytes)) + " for " + what + ", but only " +
+                      format_bytes(double(space.available)) +
+                      " are free there; choose another --out or make the output smaller");
 }
 
 }  // namespace bodyshape

@@ -136,6 +136,35 @@ void disc(Image& img, double cx, double cy, int r, const Eigen::Vector3f& color)
   }
 }
 
+constexpr int kTextScale = 2;  // stb_easy_font's 1-pixel strokes drawn 2 × 2
+
+// The box of a line of text in pixels, as text() draws it: from its origin to the far corner of
+// the glyphs' strokes.
+Eigen::Vector2d text_size(const std::string& s) {
+  std::vector<char> buf(s.begin(), s.end());
+  buf.push_back('\0');
+  std::vector<float> quads(std::max<size_t>(s.size(), 1) * 270);
+  unsigned char rgba[4] = {0, 0, 0, 255};
+  const int nq = stb_easy_font_print(0, 0, buf.data(), rgba, quads.data(),
+                                     static_cast<int>(quads.size() * sizeof(float)));
+  float w = 0, h = 0;
+  for (int q = 0; q < nq; ++q) {
+    const float* v = &quads[static_cast<size_t>(q) * 16];
+    w = std::max({w, v[0], v[8]});
+    h = std::max({h, v[1], v[9]});
+  }
+  return {double(w) * kTextScale, double(h) * kTextScale};
+}
+
+// A 1-pixel line from a to b.
+void line(Image& img, Eigen::Vector2d a, Eigen::Vector2d b, const Eigen::Vector3f& color) {
+  const int steps = int(std::ceil((b - a).cwiseAbs().maxCoeff())) + 1;
+  for (int i = 0; i <= steps; ++i) {
+    const Eigen::Vector2d p = a + (b - a) * (double(i) / steps);
+    put(img, int(std::lround(p.x())), int(std::lround(p.y())), color);
+  }
+}
+
 // Text with stb_easy_font: it emits quads (4 vertices of x, y, z, rgba) that we fill.
 void text(Image& img, float x, float y, const std::string& s, const Eigen::Vector3f& color) {
   std::vector<char> buf(s.begin(), s.end());
@@ -144,7 +173,7 @@ void text(Image& img, float x, float y, const std::string& s, const Eigen::Vecto
   unsigned char rgba[4] = {0, 0, 0, 255};
   const int nq = stb_easy_font_print(0, 0, buf.data(), rgba, quads.data(),
                                      static_cast<int>(quads.size() * sizeof(float)));
-  constexpr int kScale = 2;
+  constexpr int kScale = kTextScale;
   for (int q = 0; q < nq; ++q) {
     const float* v = &quads[static_cast<size_t>(q) * 16];
     const float qx0 = std::min(v[0], v[8]), qx1 = std::max(v[0], v[8]);
@@ -158,6 +187,56 @@ void text(Image& img, float x, float y, const std::string& s, const Eigen::Vecto
 }
 
 }  // namespace
+
+std::vector<PixelBox> place_labels(const std::vector<Eigen::Vector2d>& anchors,
+                                   const std::vector<Eigen::Vector2d>& sizes, int width, int height,
+                                   int marker_radius, const std::vector<PixelBox>& taken) {
+  if (anchors.size() != sizes.size())
+    throw InvalidInput("place_labels: " + std::to_string(anchors.size()) + " anchors but " +
+                       std::to_string(sizes.size()) + " sizes");
+  const double pad = 1, r = marker_radius + 1;
+  std::vector<PixelBox> obstacles = taken;
+  for (const Eigen::Vector2d& a : anchors)
+    obstacles.push_back({a.x() - r, a.y() - r, 2 * r + 1, 2 * r + 1});
+  std::vector<size_t> order(anchors.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return anchors[a].y() < anchors[b].y(); });
+  std::vector<PixelBox> placed(anchors.size());
+  for (const size_t i : order) {
+    const Eigen::Vector2d& a = anchors[i];
+    const double w = sizes[i].x(), h = sizes[i].y();
+    PixelBox best;
+    double best_cost = std::numeric_limits<double>::infinity();
+    // Right, then left of the marker; level with it, then one line up, one down, two up, ...
+    for (int step = 0; step <= 16 && best_cost > 0; ++step) {
+      const double dy = (step % 2 == 1 ? -1 : 1) * double((step + 1) / 2) * (h + pad);
+      for (const double side : {1.0, -1.0}) {
+        const PixelBox c{side > 0 ? a.x() + r + 2 : a.x() - r - 2 - w, a.y() - h / 2 + dy, w, h};
+        double cost = 0;
+        if (c.x < 0 || c.y < 0 || c.x + w > width || c.y + h > height) cost += 1e6;
+        const PixelBox grown{c.x - pad, c.y - pad, w + 2 * pad, h + 2 * pad};
+        for (const PixelBox& o : obstacles) {
+          if (!grown.overlaps(o)) continue;
+          cost += (std::min(grown.x + grown.width, o.x + o.width) - std::max(grown.x, o.x)) *
+                  (std::min(grown.y + grown.height, o.y + o.height) - std::max(grown.y, o.y));
+        }
+        cost += 1e-3 * std::abs(dy);  // among free places, the nearest
+        if (cost < best_cost) {
+          best_cost = cost;
+          best = c;
+        }
+        if (cost < 1) break;
+      }
+      if (best_cost < 1) break;
+    }
+    best.x = std::clamp(best.x, 0.0, std::max(0.0, width - w));
+    best.y = std::clamp(best.y, 0.0, std::max(0.0, height - h));
+    placed[i] = best;
+    obstacles.push_back(best);
+  }
+  return placed;
+}
 
 Image render_meshes(const std::vector<RenderItem>& items, const std::vector<RenderMarker>& markers,
                     const RenderOptions& options) {
@@ -228,13 +307,38 @@ Image render_meshes(const std::vector<RenderItem>& items, const std::vector<Rend
         }
       }
     }
-    for (const auto& m : markers) {
-      const Eigen::Vector3d p = proj(m.position);
-      disc(img, panel.x0 + p.x(), p.y(), options.marker_radius, m.color);
-      if (options.labels && !m.label.empty()) {
-        text(img, static_cast<float>(panel.x0 + p.x() + options.marker_radius + 2),
-             static_cast<float>(p.y() - 6), m.label, Eigen::Vector3f(0.1f, 0.1f, 0.4f));
+    std::vector<Eigen::Vector2d> anchors, sizes;
+    std::vector<size_t> labelled;
+    for (size_t k = 0; k < markers.size(); ++k) {
+      const Eigen::Vector3d p = proj(markers[k].position);
+      disc(img, panel.x0 + p.x(), p.y(), options.marker_radius, markers[k].color);
+      if (!options.labels || markers[k].label.empty()) continue;
+      anchors.push_back(p.head<2>());
+      sizes.push_back(text_size(markers[k].label));
+      labelled.push_back(k);
+    }
+    // The title's line is kept free in the first panel.
+    std::vector<PixelBox> taken;
+    if (vi == 0 && !options.title.empty()) {
+      const Eigen::Vector2d t = text_size(options.title);
+      taken.push_back({8, 8, t.x(), t.y()});
+    }
+    const std::vector<PixelBox> boxes =
+        place_labels(anchors, sizes, panel.width, panel.height, options.marker_radius, taken);
+    const Eigen::Vector3f ink(0.1f, 0.1f, 0.4f);
+    for (size_t j = 0; j < boxes.size(); ++j) {
+      PixelBox b = boxes[j];
+      const Eigen::Vector2d a = anchors[j];
+      // A label moved off its marker's level is joined to it by a line.
+      if (a.y() < b.y || a.y() > b.y + b.height) {
+        const double ex = a.x() < b.x ? b.x : b.x + b.width;
+        const double ey = a.y() < b.y ? b.y : b.y + b.height;
+        line(img, {panel.x0 + a.x(), a.y()}, {panel.x0 + ex, ey},
+             Eigen::Vector3f(0.5f, 0.5f, 0.6f));
       }
+      text(img, float(panel.x0 + b.x), float(b.y), markers[labelled[j]].label, ink);
+      b.x += panel.x0;
+      img.labels.push_back(b);
     }
   }
   if (!options.title.empty()) text(img, 8, 8, options.title, Eigen::Vector3f(0, 0, 0));

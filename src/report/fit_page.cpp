@@ -8,6 +8,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/fit/scan_input.h"
+#include "bodyshape/io/folder_path.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/render/render.h"
 #include "page.h"
@@ -108,14 +109,30 @@ std::string png_bytes(const Image& img) {
   return out;
 }
 
-// A scan path of result.json is as given to `bodyshape fit` (relative to its working folder);
-// try it as it is, then relative to the fit folder.
-std::optional<fs::path> find_scan(const std::string& scan, const fs::path& dir) {
+// Where a frame's scan was looked for, and where it was found.
+struct ScanLookup {
+  std::optional<fs::path> found;
+  bool outside = false;  // it exists, but outside the folders a scan may be read from
+};
+
+// A scan path of result.json is as given to `bodyshape fit` (relative to the folder it ran in).
+// It is read only inside `scans` (ReportOptions::scans_dir) or the fit folder `dir`: tried
+// relative to each, or as it is if absolute.
+ScanLookup find_scan(const std::string& scan, const fs::path& dir, const fs::path& scans) {
+  ScanLookup r;
+  if (scan.empty()) return r;
   const fs::path p(scan);
   std::error_code ec;
-  if (fs::is_regular_file(p, ec)) return p;
-  if (p.is_relative() && fs::is_regular_file(dir / p, ec)) return dir / p;
-  return std::nullopt;
+  for (const fs::path& base : {scans, dir}) {
+    const fs::path c = p.is_absolute() ? p : base / p;
+    if (!fs::is_regular_file(c, ec)) continue;
+    if (is_inside(c, base)) {
+      r.found = c;
+      return r;
+    }
+    r.outside = true;
+  }
+  return r;
 }
 
 const Eigen::Vector3f kBodyColor(0.85f, 0.68f, 0.55f);
@@ -193,7 +210,8 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
   p.heading(2, "Estimated body");
   {
     progress("standard posture");
-    const fs::path body = o.dir / str(res, "body_standard", "body_standard.ply");
+    const fs::path body =
+        path_inside(o.dir, str(res, "body_standard", "body_standard.ply"), result_file);
     std::error_code ec;
     if (!fs::is_regular_file(body, ec)) {
       p.warn("The estimated body " + body.string() + " is missing: not rendered.");
@@ -223,7 +241,7 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
     progress("frame " + std::to_string(index));
     std::vector<RenderItem> items;
     std::string caption = "Frame " + std::to_string(index);
-    const fs::path mesh = o.dir / str(f, "mesh", "frames/missing.ply");
+    const fs::path mesh = path_inside(o.dir, str(f, "mesh", "frames/missing.ply"), result_file);
     std::error_code ec;
     if (fs::is_regular_file(mesh, ec)) {
       const Mesh m = read_mesh(mesh);
@@ -234,7 +252,9 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
                                mesh.string() + " is missing.");
     }
     const std::string scan = str(f, "scan");
-    if (const auto found = find_scan(scan, o.dir)) {
+    const fs::path scans = o.scans_dir.empty() ? fs::current_path() : o.scans_dir;
+    const ScanLookup lookup = find_scan(scan, o.dir, scans);
+    if (const auto& found = lookup.found) {
       try {
         // As `bodyshape fit` reads it: units converted to metres, debris dropped.
         const PreparedScan s = prepare_scan(read_mesh(*found), found->string());
@@ -245,10 +265,15 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
                                  found->string() + " could not be read (" + e.what() +
                                  "); the body is drawn alone.");
       }
+    } else if (lookup.outside) {
+      frame_warnings.push_back("Frame " + std::to_string(index) + ": the scan \"" + scan +
+                               "\" lies outside " + scans.string() + " and " + o.dir.string() +
+                               " and was not read (name its folder with --scans); the body is "
+                               "drawn alone.");
     } else {
       frame_warnings.push_back("Frame " + std::to_string(index) + ": the scan \"" + scan +
-                               "\" was not found (tried it as given and relative to " +
-                               o.dir.string() + "); the body is drawn alone.");
+                               "\" was not found (tried it relative to " + scans.string() +
+                               " and to " + o.dir.string() + "); the body is drawn alone.");
     }
     if (items.empty()) continue;
     const Image img = render_meshes(items, {}, render_options(o));

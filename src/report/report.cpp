@@ -7,6 +7,7 @@
 #include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
+#include "bodyshape/io/folder_path.h"
 #include "page.h"
 
 namespace bodyshape {
@@ -46,6 +47,7 @@ std::vector<fs::path> folder_files(const fs::path& dir, const fs::path& out) {
       continue;
     }
     if (!it->is_regular_file()) continue;
+    if (!is_inside(it->path(), dir)) continue;  // a symbolic link out of the folder
     if (fs::weakly_canonical(it->path()) == fs::weakly_canonical(out)) continue;
     files.push_back(rel);
   }

@@ -9,6 +9,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
+#include "bodyshape/io/folder_path.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/synth/subject.h"
 
@@ -35,7 +36,7 @@ Database read_database(const std::filesystem::path& dir) {
     db.num_vertices = j.at("topology").at("num_vertices").get<int>();
     for (const auto& m : j.at("meshes")) {
       DatabaseEntry e;
-      e.file = dir / m.at("file").get<std::string>();
+      e.file = path_inside(dir, m.at("file").get<std::string>(), path);
       e.subject = m.at("subject").get<int>();
       e.posture = m.at("posture").get<int>();
       e.standard = m.at("standard").get<bool>();

@@ -291,6 +291,22 @@ TEST(EvalPlot, KnownSeriesGiveSvgAndPngWithTitleAndLegend) {
     EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
 }
 
+// Titles reach the gnuplot script as strings: a backquote there would run a command (gnuplot
+// substitutes `...` inside double quotes), a quote would end the string.
+TEST(EvalPlot, TitlesAreDrawnLiterallyAndRunNoCommand) {
+  const TempDir tmp;
+  const fs::path marker = tmp.path() / "ran";
+  Plot p = known_plot();
+  p.title = "it's `touch " + marker.string() + "` \"q\" \\ $(x)";
+  p.series[0].title = "a'b`touch " + marker.string() + "`";
+  const PlotFiles f = write_plot(p, tmp.path(), "literal");
+  EXPECT_FALSE(fs::exists(marker)) << "a backquote in a title ran a command";
+  const std::string svg = read_text_file(f.svg);
+  EXPECT_NE(svg.find("`touch"), std::string::npos) << svg.substr(0, 2000);
+  ASSERT_EQ(std::system(("cd '" + tmp.path().string() + "' && gnuplot literal.gp").c_str()), 0);
+  EXPECT_FALSE(fs::exists(marker));
+}
+
 TEST(EvalPlot, BarChartWithErrorBars) {
   const TempDir tmp;
   Plot p;

@@ -88,7 +88,7 @@ TEST(FitAccuracy, BareBodyOneFrameFullResolutionWithinOneCentimetre) {
 }
 
 // The same check on the cached proxy model (1605 vertices, 3 components), run by default: the
-// issue asks for full resolution, this guards the same pipeline in seconds.
+// full-resolution check above is the reference, this guards the same pipeline in seconds.
 TEST(FitAccuracy, BareBodyOneFrameProxyResolutionWithinOneCentimetre) {
   check_bare_one_frame(testing::proxy_test_model());
 }
@@ -302,7 +302,7 @@ double mean_of(const std::vector<double>& v, size_t from = 0) {
          static_cast<double>(v.size() - from);
 }
 
-// The issue's drift: the largest |e(i) − e(32 − i)| over 1-based frames i = first..15. Landmark
+// The drift: the largest |e(i) − e(32 − i)| over 1-based frames i = first..15. Landmark
 // errors start at i = 2: frame 1's landmarks are given, not tracked.
 double drift(const std::vector<double>& e, size_t first = 1) {
   double d = 0;

@@ -41,6 +41,36 @@ TEST(AtomicFile, FailingWriterLeavesNoFileAndKeepsOldContents) {
   EXPECT_EQ(n, 1);
 }
 
+// A target that is a folder, or below a file, is named before the writer runs (not as a failed
+// rename after all the work).
+TEST(AtomicFile, TargetThatIsAFolderIsNamedBeforeWriting) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir / "taken");
+  bool called = false;
+  const auto writer = [&](std::ostream& o) {
+    called = true;
+    o << "x";
+  };
+  try {
+    write_file_atomic(dir / "taken", writer);
+    FAIL();
+  } catch (const IOError& e) {
+    EXPECT_EQ(e.path(), (dir / "taken").string());
+    EXPECT_NE(std::string(e.what()).find("is a folder"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("rename"), std::string::npos) << e.what();
+  }
+  write_text_atomic(dir / "file", "x");
+  try {
+    write_file_atomic(dir / "file" / "below.txt", writer);
+    FAIL();
+  } catch (const IOError& e) {
+    EXPECT_EQ(e.path(), (dir / "file" / "below.txt").string());
+    EXPECT_NE(std::string(e.what()).find("is a file, not a folder"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(called);
+  EXPECT_TRUE(std::filesystem::is_directory(dir / "taken"));
+}
+
 TEST(AtomicFile, MissingFileNamesThePath) {
   try {
     read_text_file("/nonexistent/dir/file.txt");

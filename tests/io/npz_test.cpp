@@ -92,6 +92,35 @@ TEST(Npz, CorruptAndTruncatedArchivesFailCleanly) {
   EXPECT_THROW(NpzReader(dir / "missing.npz"), IOError);
 }
 
+// Every damaged member is reported with the file, the member and a reason a person can act on,
+// never libzip's "No error".
+TEST(Npz, DamagedMembersAreNamedWithAReason) {
+  testing::TempDir dir;
+  NpzWriter w;
+  w.add("landmark_node_covariance", RowMatrix::Random(200, 20));
+  w.write(dir / "m.npz");
+  const std::string bytes = read_text_file(dir / "m.npz");
+  int member_errors = 0;
+  for (size_t pos = 0; pos < bytes.size(); pos += 7) {
+    std::string b = bytes;
+    b[pos] = static_cast<char>(b[pos] ^ 0x21);
+    write_text_atomic(dir / "f.npz", b);
+    try {
+      NpzReader r(dir / "f.npz");
+    } catch (const IOError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(e.path(), (dir / "f.npz").string()) << m;
+      EXPECT_EQ(m.find("No error"), std::string::npos) << "flip at byte " << pos << ": " << m;
+      EXPECT_EQ(m.find("()"), std::string::npos) << "flip at byte " << pos << ": " << m;
+      if (m.find("member landmark_node_covariance.npy is corrupt") != std::string::npos) {
+        ++member_errors;
+        EXPECT_NE(m.find("damaged"), std::string::npos) << m;
+      }
+    }
+  }
+  EXPECT_GT(member_errors, 0);
+}
+
 TEST(Npz, NpyHeaderValidation) {
   NpyArray a{"<f8", {2, 2}, std::vector<std::uint8_t>(32, 0)};
   auto bytes = encode_npy(a);

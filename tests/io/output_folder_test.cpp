@@ -69,5 +69,23 @@ TEST(OutputFolder, AFileInPlaceOfTheFolderIsAnErrorNamingIt) {
   EXPECT_THROW(OutputFolder(d / "sub", OutputFolder::Mode::kFresh), IOError);
 }
 
+TEST(OutputFolder, AnOutputLargerThanTheFreeSpaceIsRefusedNamingTheFolder) {
+  const fs::path d = fresh_dir("space") / "not" / "yet";  // the nearest existing ancestor counts
+  EXPECT_NO_THROW(require_free_space(d, 1, "one byte"));
+  try {
+    require_free_space(d, std::uintmax_t(1) << 62, "4.6 EB of meshes");
+    FAIL() << "4.6 EB fit on the disk";
+  } catch (const IOError& e) {
+    EXPECT_EQ(e.path(), d.string());
+    EXPECT_NE(std::string(e.what()).find("needs about 4.6 EB for 4.6 EB of meshes"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(d));
+  EXPECT_EQ(format_bytes(812), "812 B");
+  EXPECT_EQ(format_bytes(3.44e6), "3.4 MB");
+  EXPECT_EQ(format_bytes(5.1e12), "5.1 TB");
+}
+
 }  // namespace
 }  // namespace bodyshape

@@ -4,7 +4,10 @@
 
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/measure/measurements.h"
+#include "bodyshape/model/model.h"
 #include "bodyshape/synth/subject.h"
+#include "bodyshape/train/train.h"
+#include "fit/model_fixtures.h"
 #include "test_util.h"
 
 namespace bodyshape {
@@ -36,6 +39,61 @@ TEST(MeasureCli, MeasuresATemplateBodyAndRejectsOtherTopologies) {
   write_ply(dir / "small.ply", small);
   EXPECT_EQ(testing::run_cli("measure " + (dir / "small.ply").string(), &out), 1);
   EXPECT_NE(out.find("small.ply: not in the template topology"), std::string::npos) << out;
+}
+
+// A body in the proxy topology (the demo's and the README's default) is measured with the
+// measurement template its model file stores, or with the one the assets define for the proxy.
+TEST(MeasureCli, MeasuresAProxyBodyWithItsModelOrItsResolution) {
+  const Model& model = testing::proxy_test_model();
+  testing::TempDir dir;
+  write_model(model, dir / "model.npz");
+  const Mesh body{model.rigged.V, model.rigged.F, {}, {}};
+  write_ply(dir / "proxy.ply", body);
+  const std::string mesh = (dir / "proxy.ply").string();
+  const Measurements expected = measure_standard_posture(body.V, model.measurement);
+  std::string out;
+  ASSERT_EQ(testing::run_cli("measure " + mesh + " --model " + (dir / "model.npz").string(), &out),
+            0)
+      << out;
+  auto j = nlohmann::json::parse(out.substr(out.find('{')));
+  EXPECT_EQ(j["template"], model.topology);
+  EXPECT_NEAR(j["height"].get<double>(), expected.height, 1e-12);
+  EXPECT_NEAR(j["chest"].get<double>(), expected.chest, 1e-12);
+  EXPECT_NEAR(j["waist"].get<double>(), expected.waist, 1e-12);
+  EXPECT_NEAR(j["hip"].get<double>(), expected.hip, 1e-12);
+  EXPECT_GT(expected.height, 1.4);
+  EXPECT_GT(expected.hip, 0.7);
+
+  // Without a model: the proxy's template from the assets, the same levels as training's.
+  const BodyFactory factory(testing::makehuman_dir());
+  const TopologyData topo = topology_data(factory, model.topology);
+  const Measurements from_assets = measure_standard_posture(
+      body.V, make_measurement_template(topo.F, topo.weights, topo.landmarks));
+  ASSERT_EQ(testing::run_cli("measure " + mesh + " --resolution " + model.topology + " --assets " +
+                                 testing::makehuman_dir().string(),
+                             &out),
+            0)
+      << out;
+  j = nlohmann::json::parse(out.substr(out.find('{')));
+  EXPECT_NEAR(j["height"].get<double>(), from_assets.height, 1e-12);
+  EXPECT_NEAR(j["waist"].get<double>(), from_assets.waist, 1e-12);
+  EXPECT_NEAR(j["waist"].get<double>(), expected.waist, 0.02);
+
+  // Un-posing by the model's skinning keeps a standard-posture body's measurements.
+  ASSERT_EQ(testing::run_cli(
+                "measure " + mesh + " --unpose --model " + (dir / "model.npz").string(), &out),
+            0)
+      << out;
+  j = nlohmann::json::parse(out.substr(out.find('{')));
+  EXPECT_NEAR(j["height"].get<double>(), expected.height, 0.005);
+  EXPECT_NEAR(j["hip"].get<double>(), expected.hip, 0.01);
+
+  // The hm08 default refuses it, saying how to measure it.
+  EXPECT_EQ(
+      testing::run_cli("measure " + mesh + " --assets " + testing::makehuman_dir().string(), &out),
+      1);
+  EXPECT_NE(out.find("proxy.ply: not in the template topology full"), std::string::npos) << out;
+  EXPECT_NE(out.find("--model"), std::string::npos) << out;
 }
 
 }  // namespace

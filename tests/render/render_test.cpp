@@ -4,7 +4,9 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
+#include "bodyshape/landmarks/landmarks.h"
 #include "bodyshape/mesh/primitives.h"
+#include "bodyshape/synth/subject.h"
 #include "test_util.h"
 
 namespace bodyshape {
@@ -103,6 +105,65 @@ TEST(Render, BadInputAndPngFile) {
   const std::string bytes = read_text_file(dir / "a.png");
   ASSERT_GT(bytes.size(), 8u);
   EXPECT_EQ(bytes.substr(1, 3), "PNG");
+}
+
+// The demo's picture: the 14 landmarks of a body in the proxy topology, front and left side, at
+// the default size, with a title. No two labels overlap, none covers a marker or the title, and
+// all lie inside their panel (the side view puts the left and right labels on one spot).
+TEST(Render, LandmarkLabelsOfTheDemoPictureNeitherOverlapNorLeaveTheirPanel) {
+  const BodyFactory factory(testing::makehuman_dir());
+  const RiggedTemplate t =
+      subject_template(factory, make_subject(factory, ShapeParameters{}), "proxy:female1605");
+  std::vector<RenderMarker> markers;
+  for (int k = 0; k < kNumLandmarks; ++k)
+    markers.push_back({t.V.row(t.landmark_vertex[size_t(k)]).transpose(),
+                       {0.9f, 0.1f, 0.1f},
+                       std::string(kLandmarkNames[size_t(k)])});
+  RenderOptions o;
+  o.title = "subject 0, standard posture, 14 landmarks";
+  const Image img = render_meshes({RenderItem{t.V, t.F, {0.85f, 0.68f, 0.55f}, 1.0f}}, markers, o);
+  ASSERT_EQ(img.labels.size(), 2u * kNumLandmarks);
+  // The title's extent, from a picture of it alone (the body starts lower, below the margin).
+  const Image plain = render_meshes({RenderItem{t.V, t.F, {0.85f, 0.68f, 0.55f}, 1.0f}}, {}, o);
+  PixelBox title{8, 8, 0, 0};
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < o.view_width; ++x)
+      if (!is_background(plain, x, y)) {
+        title.width = std::max(title.width, x + 1 - title.x);
+        title.height = std::max(title.height, y + 1 - title.y);
+      }
+  ASSERT_GT(title.width, 100);
+  for (size_t i = 0; i < img.labels.size(); ++i) {
+    const PixelBox& a = img.labels[i];
+    const int panel = i < size_t(kNumLandmarks) ? 0 : 1;
+    EXPECT_GE(a.x, panel * o.view_width) << markers[i % kNumLandmarks].label;
+    EXPECT_LE(a.x + a.width, (panel + 1) * o.view_width) << markers[i % kNumLandmarks].label;
+    EXPECT_GE(a.y, 0);
+    EXPECT_LE(a.y + a.height, o.view_height);
+    EXPECT_GT(a.width, 20);
+    if (panel == 0) EXPECT_FALSE(a.overlaps(title)) << markers[i].label;
+    for (size_t j = i + 1; j < img.labels.size(); ++j)
+      EXPECT_FALSE(a.overlaps(img.labels[j]))
+          << markers[i % kNumLandmarks].label << " and " << markers[j % kNumLandmarks].label;
+  }
+}
+
+TEST(Render, LabelsOfCrowdedMarkersAreSpreadApart) {
+  // Three markers 2 px apart, and one at the right edge: four boxes, none overlapping, inside.
+  const std::vector<Eigen::Vector2d> anchors = {{50, 50}, {52, 51}, {50, 53}, {99, 20}};
+  const std::vector<Eigen::Vector2d> sizes(4, Eigen::Vector2d(40, 14));
+  const std::vector<PixelBox> b = place_labels(anchors, sizes, 100, 100, 5);
+  ASSERT_EQ(b.size(), 4u);
+  for (size_t i = 0; i < b.size(); ++i) {
+    EXPECT_GE(b[i].x, 0);
+    EXPECT_LE(b[i].x + b[i].width, 100);
+    for (size_t j = i + 1; j < b.size(); ++j) EXPECT_FALSE(b[i].overlaps(b[j])) << i << " " << j;
+    for (const Eigen::Vector2d& a : anchors)  // no box hides a marker
+      EXPECT_FALSE(a.x() > b[i].x && a.x() < b[i].x + b[i].width && a.y() > b[i].y &&
+                   a.y() < b[i].y + b[i].height);
+  }
+  EXPECT_LT(b[3].x + b[3].width, 99);  // the edge marker's label went to its left
+  EXPECT_THROW(place_labels(anchors, {}, 100, 100, 5), InvalidInput);
 }
 
 }  // namespace

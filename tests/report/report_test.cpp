@@ -423,6 +423,7 @@ TEST(ReportFit, SummaryTablesAndRendersWithTheScanOverlaid) {
   const FitFolder ff = make_fit_folder(tmp.path());
   ReportOptions o;
   o.dir = ff.dir;
+  o.scans_dir = tmp.path();  // where the scans are
   o.render_width = 120;
   o.render_height = 200;
   int progress_calls = 0;
@@ -493,6 +494,7 @@ TEST(ReportFit, MissingFrameMeshAndNoFramesRendered) {
   fs::remove(ff.dir / "body_standard.ply");
   ReportOptions o;
   o.dir = ff.dir;
+  o.scans_dir = tmp.path();  // where the scans are
   o.render_width = 60;
   o.render_height = 100;
   ReportResult r = write_report(o);
@@ -686,6 +688,7 @@ TEST(ReportBrowser, FitPageOpensInChromiumWithItsRenders) {
   const FitFolder ff = make_fit_folder(tmp.path());
   ReportOptions o;
   o.dir = ff.dir;
+  o.scans_dir = tmp.path();  // where the scans are
   o.render_width = 120;
   o.render_height = 200;
   const fs::path page = write_report(o).out;

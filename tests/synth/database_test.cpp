@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
@@ -71,6 +73,36 @@ TEST(Database, SameSeedSameFilesAndOneTopology) {
   o.out = c.path();
   generate_database(factory(), o);
   EXPECT_NE(read_text_file(a / "database.json"), read_text_file(c / "database.json"));
+}
+
+// A database.json whose mesh path leads out of its folder is refused, naming the file and the
+// path, before any mesh is read.
+TEST(Database, MeshPathsOutsideTheFolderAreRefused) {
+  testing::TempDir tmp;
+  std::filesystem::create_directories(tmp / "db");
+  write_text_atomic(tmp / "outside.ply", "not read");
+  nlohmann::json joints = nlohmann::json::array();
+  for (int k = 0; k < kNumJoints; ++k) joints.push_back({0.0, 0.0, 0.0});
+  for (const std::string file : {std::string("../outside.ply"), (tmp / "outside.ply").string()}) {
+    const nlohmann::json j = {{"format", "bodyshape-database"},
+                              {"version", 1},
+                              {"topology", {{"name", "proxy:female1605"}, {"num_vertices", 3}}},
+                              {"meshes",
+                               {{{"file", file},
+                                 {"subject", 0},
+                                 {"posture", 0},
+                                 {"standard", true},
+                                 {"joints", joints}}}},
+                              {"subjects", nlohmann::json::array()}};
+    write_text_atomic(tmp / "db/database.json", j.dump());
+    try {
+      read_database(tmp / "db");
+      ADD_FAILURE() << "accepted " << file;
+    } catch (const IOError& e) {
+      EXPECT_EQ(e.path(), (tmp / "db/database.json").string());
+      EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Database, FullResolutionAndPaperSchedule) {

@@ -6,11 +6,13 @@
 
 #include <fstream>
 
+#include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/model/model.h"
 #include "bodyshape/synth/database.h"
 #include "bodyshape/synth/scan_set.h"
 #include "fit/model_fixtures.h"
+#include "json_schema.h"
 #include "test_util.h"
 
 namespace bodyshape {
@@ -92,6 +94,11 @@ TEST(SscapeCli, TrainInspectFitPostures) {
   std::ifstream(t / "fit/result.json") >> r;
   EXPECT_EQ(r["method"], "sscape");
   EXPECT_EQ(r["mode"], "postures");
+  // The baseline's result.json follows the same schema as the main method's (docs/FIT.md).
+  const testing::JsonSchema schema(nlohmann::json::parse(
+      read_text_file(std::filesystem::path(BODYSHAPE_SOURCE_DIR) / "docs/result.schema.json")));
+  const std::vector<std::string> schema_errors = schema.errors(r);
+  EXPECT_TRUE(schema_errors.empty()) << schema_errors.front();
   EXPECT_EQ(r["frames"].size(), 2u);
   EXPECT_EQ(r["frames_failed"], 0);
   const SscapeModelFile m = read_sscape_model(model);

@@ -1,7 +1,7 @@
-// Preparing the inputs of `bodyshape fit`: scans (frames F_i) and landmark files, checked and
-// made consistent before any optimisation runs (issue "Fitting", item 6: wrong units are detected
-// and converted with a message, landmarks slightly off the scan are snapped to it, landmarks far
-// from it are an error naming the landmark and the file).
+// Preparing the inputs of a fit: scans (frames F_i) and landmark sets, checked and made
+// consistent before any optimisation runs (DESIGN §6 step 1): wrong units are detected and
+// converted with a message, landmarks slightly off the scan are snapped to it, landmarks far from
+// it and mirrored sets are errors naming the landmark and the file.
 #pragma once
 
 #include <array>
@@ -56,6 +56,20 @@ struct LandmarkSnapOptions {
 LandmarkPositions snap_landmarks(const LandmarkPositions& given, const ScanIndex& scan,
                                  const std::string& source, const LandmarkSnapOptions& o = {},
                                  double* max_snap = nullptr);
+
+/// The landmark sets of a fit checked against its scans (after `prepare_scan`), in place, before
+/// any fitting: with `per_scan` (postures mode) there must be one set per scan, otherwise only the
+/// first set is used (a note says so if there are more); a set left in its scan's file units
+/// (the scan was converted from cm or mm, its landmarks were not) is converted the same way; a
+/// mirrored set (left and right swapped, `landmarks_mirrored`) is refused. Errors name `source`
+/// (an IOError if `source_is_file`, else InvalidInput) and the scan. Returns the notes for the
+/// user.
+std::vector<std::string> check_fit_landmarks(std::vector<LandmarkPositions>& given,
+                                             const std::vector<Mesh>& scans,
+                                             const std::vector<double>& unit_factors,
+                                             const std::vector<std::string>& scan_names,
+                                             bool per_scan, const std::string& source,
+                                             bool source_is_file);
 
 /// The landmark vertices (`vertex`, template topology) of the body V, each moved to its nearest
 /// scan vertex, without a distance limit: the landmarks a fitted or tracked body gives a frame.

@@ -27,6 +27,11 @@ struct SubjectRig {
   std::vector<Posture> postures;  ///< one per body, on `rig.skeleton` (scale ≈ 1)
 };
 
+/// `posed` (template topology) un-skinned to the standard posture on `rig` by `posture`, the
+/// posture's scale put back about the rest hips: the root's rotation and translation are
+/// removed, the body keeps its size (DESIGN §5, "Un-skinning on the subject's skeleton").
+Vertices unskin_at_size(const RiggedTemplate& rig, const Posture& posture, const Vertices& posed);
+
 /// Postures fitted on the template's proportions bend the joints to make up for them (a tall
 /// subject's hips, knees and feet); un-skinning by them stretches or shortens the body by
 /// centimetres, in the standard posture too. Here the joints of every posed body (template

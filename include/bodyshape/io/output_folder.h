@@ -5,7 +5,9 @@
 // file whose presence marks a finished run, docs/FIT.md) before anything is written.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <string>
 
 namespace bodyshape {
 
@@ -33,5 +35,14 @@ class OutputFolder {
   std::filesystem::path path_;
   int fd_ = -1;
 };
+
+/// Refuses an output that the disk cannot hold: IOError naming `folder` if the file system it
+/// is on (that of its nearest existing ancestor) has fewer than `bytes` bytes available. `what`
+/// says what needs the space, e.g. "520 meshes of 1605 vertices".
+void require_free_space(const std::filesystem::path& folder, std::uintmax_t bytes,
+                        const std::string& what);
+
+/// A byte count for people: "812 B", "3.4 MB", "5.1 TB" (powers of 1000).
+std::string format_bytes(double bytes);
 
 }  // namespace bodyshape

@@ -50,15 +50,37 @@ struct RenderOptions {
   Eigen::Vector3f background = Eigen::Vector3f(1, 1, 1);
 };
 
+/// A rectangle of an image in pixels: x to the right, y down from the top left corner.
+struct PixelBox {
+  double x = 0, y = 0, width = 0, height = 0;
+  bool overlaps(const PixelBox& o) const {
+    return x < o.x + o.width && o.x < x + width && y < o.y + o.height && o.y < y + height;
+  }
+};
+
 /// An RGB image, row-major, 3 bytes per pixel.
 struct Image {
   int width = 0;
   int height = 0;
   std::vector<std::uint8_t> rgb;
+  /// Where render_meshes drew the marker labels (per panel, in marker order), image pixels.
+  std::vector<PixelBox> labels;
 };
 
+/// Places text boxes of the given sizes near their anchors (marker centres) in a panel of
+/// `width` × `height` pixels: each box goes right or left of its marker, moved up or down in
+/// steps of its height where needed, so that no two boxes overlap, none covers another marker
+/// (a disc of `marker_radius`) or a box of `taken`, and all stay inside the panel. Boxes are
+/// placed from the top marker down. When a panel is too crowded for that, the box that overlaps
+/// least is taken.
+std::vector<PixelBox> place_labels(const std::vector<Eigen::Vector2d>& anchors,
+                                   const std::vector<Eigen::Vector2d>& sizes, int width, int height,
+                                   int marker_radius, const std::vector<PixelBox>& taken = {});
+
 /// Renders all items into one image with one panel per view; every view frames the bounding
-/// box of all items (so panels share a scale). InvalidInput if there is nothing to draw.
+/// box of all items (so panels share a scale). Marker labels are placed by place_labels (a
+/// label moved off its marker gets a leader line) and recorded in Image::labels. InvalidInput
+/// if there is nothing to draw.
 Image render_meshes(const std::vector<RenderItem>& items, const std::vector<RenderMarker>& markers,
                     const RenderOptions& options = {});
 

@@ -37,6 +37,10 @@ struct ReportOptions {
   int render_width = 240;      ///< pixels per view (front and left side by side)
   int render_height = 400;     ///< pixels per view
   float scan_opacity = 0.35f;  ///< of the scan over the estimated body, in [0,1]
+  /// Fit folders: the folder the frames' scan paths (result.json, as given to `bodyshape fit`)
+  /// are resolved in; a scan is read only if it lies inside this folder or the fit folder.
+  /// Empty: the current folder.
+  std::filesystem::path scans_dir;
 
   /// Called before each slow step (rendering one picture): step `done` of `total`, a note.
   std::function<void(int done, int total, const std::string& note)> progress;
@@ -77,7 +81,9 @@ ReportKind detect_report_kind(const std::filesystem::path& dir);
 /// scan mean and p95, seconds per stage), total time per stage, and renders (render_meshes) of
 /// body_standard.ply and of render_frames frames with their scan (paths from result.json,
 /// converted to metres as `bodyshape fit` does) overlaid transparently. A scan or frame file
-/// that is missing is said on the page (and in ReportResult::warnings), not an error.
+/// that is missing, or a scan outside scans_dir and the fit folder, is said on the page (and in
+/// ReportResult::warnings), not an error; a mesh path of result.json that leads out of the fit
+/// folder (absolute, "..", a symbolic link) is an IOError naming result.json.
 ///
 /// Errors: as detect_report_kind; IOError naming the file for an unreadable or malformed
 /// metrics.json / result.json / CSV / SVG / PNG; InvalidInput for bad options.
