@@ -12,11 +12,31 @@ endif()
 option(BODYSHAPE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BODYSHAPE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BODYSHAPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# The Python module (python/, docs/PYTHON.md): on when Debian's pybind11-dev and the interpreter's
+# headers are found. Debian's /usr/bin/python3 is preferred over whatever python3 comes first on
+# PATH (a pyenv shim, a virtualenv), whose numpy and pytest may be missing; pass
+# -DPython3_EXECUTABLE=... to choose another. Off under the sanitizers (an ASan runtime cannot be
+# loaded into an uninstrumented interpreter).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+if(Python3_Development.Module_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)
+endif()
+if(pybind11_FOUND AND NOT BODYSHAPE_SANITIZE)
+  set(BODYSHAPE_PYTHON_DEFAULT ON)
+else()
+  set(BODYSHAPE_PYTHON_DEFAULT OFF)
+endif()
+option(BODYSHAPE_PYTHON "Build the Python module (pybind11)" ${BODYSHAPE_PYTHON_DEFAULT})
 
 if(BODYSHAPE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+
+include(GNUInstallDirs)
 
 # --- Dependencies: Debian packages only (scripts/install-deps.sh installs them). ---
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -51,15 +71,23 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 configure_file(${PROJECT_SOURCE_DIR}/src/landmarks/embedded_data.cpp.in
   ${PROJECT_BINARY_DIR}/generated/embedded_data.cpp @ONLY)
 add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generated/embedded_data.cpp)
-target_include_directories(bodyshape PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_include_directories(bodyshape SYSTEM PUBLIC ${LBFGSPP_ROOT})
+target_include_directories(bodyshape PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# No installed header includes LBFGS++, so the installed package does not carry its folder.
+target_include_directories(bodyshape SYSTEM PUBLIC $<BUILD_INTERFACE:${LBFGSPP_ROOT}>)
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree
   OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY})
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
+# The source folder is where the library looks for data/ and ../shared/makehuman; programs
+# built against the installed package have no use for it.
 target_compile_definitions(bodyshape PUBLIC
-  BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  $<BUILD_INTERFACE:BODYSHAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}">
   BODYSHAPE_VERSION="${PROJECT_VERSION}")
+if(BODYSHAPE_PYTHON)
+  # The static library is linked into the module, a shared object.
+  set_target_properties(bodyshape PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 
 # --- The command-line tool: thin, parses flags and calls the library. ---
 file(GLOB BODYSHAPE_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/bodyshape/*.cpp)
@@ -107,3 +135,11 @@ if(BODYSHAPE_BUILD_BENCH)
     target_link_libraries(bodyshape_bench PRIVATE bodyshape benchmark::benchmark benchmark::benchmark_main)
   endif()
 endif()
+
+if(BODYSHAPE_PYTHON)
+  add_subdirectory(python)
+endif()
+
+# --- Installation: library, headers, CLI and the CMake package bodyshape::bodyshape
+# (cmake/install.cmake, examples/cpp-consumer/). ---
+include(cmake/install.cmake)
