@@ -32,13 +32,15 @@ struct FitResultData {
   FitQuality quality;
   Faces F;
   FitMode mode = FitMode::kSequence;
+  Clothing clothing = Clothing::kDressed;
   std::string model;               ///< the model's file, if fit() was given one
   std::vector<std::string> scans;  ///< file names, or "scans[i]" for arrays
   std::vector<std::string> messages;
 };
 
-const std::set<std::string> kOptions = {
-    "preset", "weights", "fit_shape", "scan_smoothing", "max_landmark_distance", "progress"};
+const std::set<std::string> kOptions = {"preset",    "clothing",       "weights",
+                                        "fit_shape", "scan_smoothing", "max_landmark_distance",
+                                        "progress"};
 
 std::string known_options() {
   std::string s;
@@ -70,6 +72,13 @@ FitOptions fit_options(FitMode mode, const pyb::kwargs& kw, int n, pyb::object& 
       kw.contains("preset") ? pyb::str(kw["preset"]).cast<std::string>() : "default";
   FitOptions fo = FitOptions::preset(preset);
   fo.mode = mode;
+  if (kw.contains("clothing")) {
+    const pyb::object v = kw["clothing"];
+    if (!pyb::isinstance<pyb::str>(v))
+      throw InvalidInput("clothing: expected 'dressed' or 'minimal', got " +
+                         pyb::repr(v).cast<std::string>());
+    fo.clothing = parse_clothing(v.cast<std::string>());
+  }
   if (kw.contains("fit_shape")) {
     const pyb::object v = kw["fit_shape"];
     if (!pyb::isinstance<pyb::bool_>(v))
@@ -179,6 +188,7 @@ FitResultData run_fit(const pyb::object& model_obj, const pyb::object& scans_obj
   const int n = static_cast<int>(pyb::len(scan_seq));
   pyb::object progress = pyb::none();
   const FitOptions fo = fit_options(r.mode, kw, n, progress);
+  r.clothing = fo.clothing;
 
   // Inputs first, all of them, as the CLI: landmarks, then every scan.
   std::string landmark_file;
@@ -323,6 +333,7 @@ void bind_fit(pyb::module_& m) {
           [](const FitResultData& r, const std::filesystem::path& dir) {
             FitOutputInfo info;
             info.mode = r.mode;
+            info.clothing = r.clothing;
             info.model = r.model;
             info.scans = r.scans;
             info.quality = quality_json(r.quality);
@@ -350,7 +361,8 @@ void bind_fit(pyb::module_& m) {
         "set is used and the others are predicted; 'postures': one set per scan.\n"
         "mode: 'sequence' (frames of a motion in temporal order) or 'postures' (static scans "
         "of one person).\n"
-        "options: preset='default'|'paper'; weights=[w_i >= 0] per scan; fit_shape=True; "
+        "options: preset='default'|'paper'; clothing='dressed'|'minimal'; weights=[w_i >= 0] per "
+        "scan; fit_shape=True; "
         "scan_smoothing=5 (Taubin steps, 0 = raw scans); max_landmark_distance=0.05 (metres); "
         "progress=callable(FrameResult) called after each frame.\n"
         "Raises ValueError naming the argument or option for bad input (landmarks far from "

@@ -142,6 +142,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     const std::filesystem::path fit_dir = out / "fit";
     FitOutputInfo info;
     info.model = out / "model.npz";
+    info.clothing = fitter.options().clothing;
     for (const auto& f : set.scans) info.scans.push_back(f.string());
     const FitQuality quality = assess_fit(fitter, run, scans);
     info.quality = quality_json(quality);

@@ -56,7 +56,7 @@ std::vector<double> parse_weights(const std::string& text) {
 const CommandRegistrar kFit(300, [](CLI::App& app) {
   struct Args {
     std::string model, landmarks, out, mode = "sequence", weights, method = "ours",
-                                       preset = "default";
+                                       preset = "default", clothing = "dressed";
     std::vector<std::string> frames;
     bool resume = false, force = false, no_shape = false;
     double snap = 0;
@@ -77,7 +77,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
   cmd->add_option("--method", a->method,
                   "ours: the paper's method; sscape: the S-SCAPE baseline (DESIGN §7; joint fit "
                   "of all frames, sequence landmarks tracked by the previous frame's posture; "
-                  "--preset, --weights, --no-shape and --resume do not apply)")
+                  "--preset, --clothing, --weights, --no-shape and --resume do not apply)")
       ->capture_default_str()
       ->check(CLI::IsMember({"ours", "sscape"}));
   cmd->add_option("--landmarks,-l", a->landmarks,
@@ -97,6 +97,12 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
                   "paper's algorithm as published, for comparison")
       ->capture_default_str()
       ->check(CLI::IsMember({"default", "paper"}));
+  cmd->add_option("--clothing", a->clothing,
+                  "What the person wears. dressed: the body lies under the scanned surface "
+                  "(the paper's clothing term); minimal: underwear or swimwear, the scan is the "
+                  "body's surface")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"dressed", "minimal"}));
   cmd->add_option("--weights", a->weights,
                   "Confidence weights of the frames for the shape estimate (paper §5.4), comma "
                   "separated, one per frame, >= 0, not all 0 (default: all equal)");
@@ -131,10 +137,13 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
       throw InvalidInput(
           "fit: --resume is not supported with --method sscape (its frames are "
           "fitted jointly, there is no per-frame state to resume from)");
-    if (sscape && (!a->weights.empty() || a->no_shape || a->preset != "default"))
-      throw InvalidInput("fit: --preset, --weights and --no-shape apply to --method ours only");
+    if (sscape && (!a->weights.empty() || a->no_shape || a->preset != "default" ||
+                   cmd->count("--clothing") > 0))
+      throw InvalidInput(
+          "fit: --preset, --clothing, --weights and --no-shape apply to --method ours only");
     FitOptions fo = FitOptions::preset(a->preset);
     fo.mode = parse_fit_mode(a->mode);
+    fo.clothing = parse_clothing(a->clothing);
     fo.fit_shape = !a->no_shape;
     fo.snap.max_distance = a->snap;
     if (cmd->count("--scan-smoothing") > 0) fo.scan_smoothing_iterations = a->scan_smoothing;
@@ -240,6 +249,7 @@ const CommandRegistrar kFit(300, [](CLI::App& app) {
     info.mode = fo.mode;
     info.model = a->model;
     info.scans = a->frames;
+    info.clothing = fo.clothing;
     info.quality = quality_json(quality);
     write_fit_result(out, run, F, info);
     for (const std::string& w : quality.warnings()) std::cerr << "fit: warning: " << w << "\n";

@@ -212,6 +212,10 @@ def test_fit_errors(model, scan_set, work):
         bodyshape.fit(model, scans, lms, mode="postures", weights="1")
     with pytest.raises(ValueError, match="^max_landmark_distance:"):
         bodyshape.fit(model, scans, lms, mode="postures", max_landmark_distance=float("nan"))
+    with pytest.raises(ValueError, match="clothing"):
+        bodyshape.fit(model, scans, lms, mode="postures", clothing="naked")
+    with pytest.raises(ValueError, match="^clothing:"):
+        bodyshape.fit(model, scans, lms, mode="postures", clothing=1)
     with pytest.raises(ValueError, match="^scan_smoothing:"):
         bodyshape.fit(model, scans, lms, mode="postures", scan_smoothing=-1)
     with pytest.raises(ValueError, match="^model:"):

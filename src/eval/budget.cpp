@@ -26,6 +26,7 @@ struct Population {
   const char* name;
   // Garments for a subject (male or not, index k); empty: bare.
   std::vector<std::string> (*clothes)(bool male, int k);
+  Clothing clothing;  // what the fits are told the subjects wear
 };
 
 std::vector<std::string> bare(bool, int) {
@@ -42,9 +43,12 @@ std::vector<std::string> loose(bool male, int) {
 }
 
 const std::vector<Population>& populations(bool quick) {
-  static const std::vector<Population> all = {
-      {"bare", bare}, {"casual_a", casual_a}, {"casual_b", casual_b}, {"loose", loose}};
-  static const std::vector<Population> few = {{"bare", bare}, {"casual_a", casual_a}};
+  static const std::vector<Population> all = {{"bare", bare, Clothing::kMinimal},
+                                              {"casual_a", casual_a, Clothing::kDressed},
+                                              {"casual_b", casual_b, Clothing::kDressed},
+                                              {"loose", loose, Clothing::kDressed}};
+  static const std::vector<Population> few = {{"bare", bare, Clothing::kMinimal},
+                                              {"casual_a", casual_a, Clothing::kDressed}};
   return quick ? few : all;
 }
 
@@ -92,9 +96,6 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
   const Trained t = c.train(all_subjects(c.sizes), "all");
   const Model& model = t.ours;
   const RiggedTemplate& rigged = model.rigged;
-  FitOptions fo = c.fit_ours;
-  fo.mode = FitMode::kPostures;
-  const Fitter fitter(model, fo);
   const LaplaceTopology topo = model.laplace_topology();
   const int S = c.sizes.test_subjects, K = c.sizes.test_postures;
   if (K < 1) throw InvalidInput("eval budget: postures per subject must be at least 1");
@@ -110,6 +111,10 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
   const int total = static_cast<int>(pops.size()) * S;
   int done = 0;
   for (size_t p = 0; p < pops.size(); ++p) {
+    c.fit_ours.clothing = pops[p].clothing;
+    FitOptions fo = c.fit_ours;
+    fo.mode = FitMode::kPostures;
+    const Fitter fitter(model, fo);
     for (int k = 0; k < S; ++k) {
       const std::uint64_t seed = c.options.seeds.budget + 100 * p + std::uint64_t(k);
       const ShapeParameters person = sample_population(1, seed, factory.model())[0];

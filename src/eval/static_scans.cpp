@@ -35,6 +35,7 @@ using namespace eval_internal;
 
 EvalResult run_e1(const BodyFactory& factory, const EvalOptions& options) {
   Context c(Experiment::kE1, factory, options);
+  c.fit_ours.clothing = Clothing::kMinimal;  // E1's meshes are the bare database bodies
   const int n = c.sizes.database_subjects, half = n / 2;
   const std::vector<int> train_subjects = range(0, half);
   const Trained t = c.train(train_subjects, "half");

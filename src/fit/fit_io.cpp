@@ -195,6 +195,7 @@ void write_fit_result(const fs::path& out, const FitRun& run, const Faces& F,
                  {"motion", "motion.bvh"},
                  {"frames_failed", failed},
                  {"frames", jf}};
+  if (info.clothing) result["clothing"] = to_string(*info.clothing);
   if (est.z_standard.size() > 0)
     result["shape"]["standard_coefficients"] =
         std::vector<double>(est.z_standard.data(), est.z_standard.data() + est.z_standard.size());

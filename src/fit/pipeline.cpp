@@ -49,6 +49,16 @@ const char* to_string(FitMode m) {
   return enum_name(kFitModeNames, m);
 }
 
+constexpr EnumNames<Clothing, 2> kClothingNames{
+    {{Clothing::kDressed, "dressed"}, {Clothing::kMinimal, "minimal"}}};
+
+Clothing parse_clothing(const std::string& name) {
+  return parse_enum(kClothingNames, name, "clothing");
+}
+const char* to_string(Clothing c) {
+  return enum_name(kClothingNames, c);
+}
+
 const char* to_string(LabelSetCentre c) {
   constexpr EnumNames<LabelSetCentre, 2> names{
       {{LabelSetCentre::kPreviousPrediction, "previous-prediction"},
@@ -154,6 +164,10 @@ Fitter::Fitter(const Model& model, FitOptions options)
     : model_(model), options_(std::move(options)), topo_(model.laplace_topology()) {
   options_.validate();
   model_.rigged.validate();
+  if (options_.clothing == Clothing::kMinimal) {
+    options_.posture.clothing_distance = 0;
+    options_.shape.clothing_weight = 0;
+  }
 }
 
 double Fitter::scale_of(const Vertices& V) const {

@@ -44,9 +44,10 @@ std::vector<Mesh> read_all(const std::vector<std::filesystem::path>& files) {
 }
 
 // Check 1: a held-out bare subject (seed 901) in the standard posture, scanned at the scanner's
-// default 5 mm voxels, true landmarks, default FitOptions, one frame (postures mode). Asserted on
-// FrameFit::body (after the restriction: the product); FrameFit::fitted (T_0 before the
-// restriction) and the posed template (posture only) are printed to show which stage errs.
+// default 5 mm voxels, true landmarks, default FitOptions for minimal clothing, one frame
+// (postures mode). Asserted on FrameFit::body (after the restriction: the product);
+// FrameFit::fitted (T_0 before the restriction) and the posed template (posture only) are
+// printed to show which stage errs.
 void check_bare_one_frame(const Model& model) {
   const TempDir tmp;
   ScanSetOptions so;
@@ -58,6 +59,7 @@ void check_bare_one_frame(const Model& model) {
   const std::vector<Mesh> scans = read_all(set.scans);
   FitOptions fo;
   fo.mode = FitMode::kPostures;
+  fo.clothing = Clothing::kMinimal;
   const Fitter fitter(model, fo);
   const FitRun run = fit_scans(fitter, scans, set.landmarks);
   ASSERT_EQ(run.failed, 0) << run.frames[0].failure;

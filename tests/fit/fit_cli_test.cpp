@@ -91,6 +91,36 @@ TEST(FitCliOptions, MaxLandmarkDistanceIsHonouredByTheMainMethodAndBounded) {
   }
 }
 
+// --clothing: recorded in result.json and in effect (minimal clothing turns E_shape's clothing
+// term off, so step 3's energy differs); refused for S-SCAPE, which has no clothing term, and
+// outside its two values.
+TEST(FitCliOptions, ClothingIsRecordedAndAppliesToTheMainMethodOnly) {
+  const TempDir tmp;
+  const FitInputs in = make_inputs(tmp, 1);
+  const fs::path lm = in.set.dir / "truth/landmarks.json";
+  std::string out;
+  for (const std::string c : {"dressed", "minimal"}) {
+    ASSERT_EQ(run_cli(in.args(lm, tmp / c) + " --mode postures --clothing " + c + in.scans, &out),
+              0)
+        << out;
+    EXPECT_EQ(json::parse(read_text_file(tmp / c / "result.json")).value("clothing", ""), c);
+  }
+  const auto shape_summary = [&](const std::string& c) {
+    return json::parse(read_text_file(tmp / c / "result.json"))["frames"][0]["shape_fit"]
+        .get<std::string>();
+  };
+  EXPECT_NE(shape_summary("dressed"), shape_summary("minimal"));
+  EXPECT_EQ(run_cli(in.args(lm, tmp / "s") + " --mode postures --method sscape --clothing minimal" +
+                        in.scans,
+                    &out),
+            1);
+  EXPECT_TRUE(mentions(out, "--clothing")) << out;
+  EXPECT_FALSE(fs::exists(tmp / "s"));
+  EXPECT_NE(run_cli(in.args(lm, tmp / "n") + " --mode postures --clothing naked" + in.scans, &out),
+            0);
+  EXPECT_TRUE(mentions(out, "--clothing")) << out;
+}
+
 TEST(FitCliInput, MirroredLandmarksAreRefusedNamingThePairs) {
   const TempDir tmp;
   const FitInputs in = make_inputs(tmp, 1);
@@ -160,6 +190,7 @@ TEST(FitCliOutput, ResultJsonFollowsItsSchema) {
   const json r = json::parse(read_text_file(tmp / "fit/result.json"));
   const std::vector<std::string> errors = schema.errors(r);
   EXPECT_TRUE(errors.empty()) << errors.front();
+  EXPECT_EQ(r.value("clothing", ""), "dressed");
 
   // Every listed output is a file of the folder.
   EXPECT_TRUE(fs::is_regular_file(tmp / "fit" / r["body_standard"].get<std::string>()));

@@ -319,6 +319,34 @@ TEST(ShapeFit, ClothingTermPullsTheTemplateIntoTheScan) {
   EXPECT_LT(mean_excess(rw.V), mean_excess(rn.V));
 }
 
+// Mean distance of V's vertices from the origin.
+double mean_radius(const Vertices& V) {
+  return V.rowwise().norm().mean();
+}
+
+// A noisy scan of a sphere of radius 0.55 (Gaussian noise along the radius, σ = 3 mm) and a
+// coarser template sphere of the same radius. The scan is the surface itself, so the data term
+// alone (the fit's minimal clothing) lands on it on average; the clothing term ρ, one-sided and
+// linear, outweighs the quadratic data term within the noise and holds the template inside the
+// noisy points: below the surface by a sizeable part of σ.
+TEST(ShapeFit, WithoutTheClothingTermANoisySphereKeepsItsRadius) {
+  const double R = 0.55, sigma = 0.003;
+  Mesh scan_mesh = icosphere(R, 5);
+  std::mt19937_64 rng(77);
+  std::normal_distribution<double> noise(0, sigma);
+  for (Eigen::Index i = 0; i < scan_mesh.V.rows(); ++i) scan_mesh.V.row(i) *= (R + noise(rng)) / R;
+  const ScanIndex scan(scan_mesh);
+  const Mesh templ = icosphere(R, 3);
+  ShapeFitOptions minimal;
+  minimal.clothing_weight = 0;
+  const ShapeFitResult rn = fit_shape(templ.V, templ.F, scan, minimal);
+  const ShapeFitResult rw = fit_shape(templ.V, templ.F, scan, ShapeFitOptions{});
+  std::cout << "[ measured ] mean radius " << mean_radius(rn.V) << " without, " << mean_radius(rw.V)
+            << " with rho\n";
+  EXPECT_NEAR(mean_radius(rn.V), R, sigma / 4) << rn.summary();
+  EXPECT_LT(mean_radius(rw.V), R - sigma / 2) << rw.summary();
+}
+
 TEST(ShapeFit, MakeHumanBodyFitsADifferentSubjectInTheSamePosture) {
   const RiggedTemplate& t = testing::makehuman_base_template();
   // The "scan": the same body with MakeHuman shape targets applied (a fuller, apple-shaped

@@ -39,6 +39,8 @@ struct FitOutputInfo {
   std::filesystem::path model;
   std::vector<std::string> scans;  ///< one per frame
   std::string method = "ours";     ///< "ours" or "sscape"
+  /// What the person wears (FitOptions::clothing), written for ours; S-SCAPE has no such term.
+  std::optional<Clothing> clothing;
   /// result.json's "quality" section (quality_json of fit/quality.h); null: not written.
   nlohmann::json quality;
 };

@@ -60,6 +60,15 @@ enum class ScaleSource {
 };
 const char* to_string(ScaleSource s);
 
+/// What the person wears (FitOptions::clothing).
+enum class Clothing {
+  kDressed,  ///< clothes over the body: the body lies under the scanned surface (paper §5)
+  kMinimal,  ///< minimal clothing (underwear, swimwear): the scan is the body's surface
+};
+/// "dressed" or "minimal"; InvalidInput naming both otherwise.
+Clothing parse_clothing(const std::string& name);
+const char* to_string(Clothing c);
+
 struct FitOptions {
   FitMode mode = FitMode::kSequence;
   /// Step 1 on frames 2..n of a sequence.
@@ -74,8 +83,8 @@ struct FitOptions {
   /// stays near it, so E_lnd keeps L-BFGS.
   PostureFitOptions landmark_posture = lbfgs_posture_options();
   /// Step 2, E_nn, with pairs inside the scan down-weighted beyond 2 cm (clothing_distance):
-  /// on dressed scans the symmetric E_nn put 3–4 cm on the height, on bare ones it changes
-  /// little (docs/RESULTS.md, "Design decisions").
+  /// on dressed scans the symmetric E_nn put 3–4 cm on the height (docs/RESULTS.md, "Design
+  /// decisions"). Off for minimal clothing (`clothing`).
   PostureFitOptions posture = clothing_posture_options();
   ShapeFitOptions shape;  ///< step 3
   /// false: step 3 is skipped and T_i is the posture-fitted template (posture-only tracking).
@@ -87,6 +96,13 @@ struct FitOptions {
   /// (0 = the paper's E_human alone; DESIGN §5).
   RestrictionOptions restriction = default_restriction();
   ScaleSource scale_source = ScaleSource::kUnposedFrames;
+  /// What the person wears, in every preset. dressed: E_shape's clothing term ρ keeps T_i inside
+  /// the scan (paper §5.3) and E_nn down-weights the pairs inside it (`posture`). minimal: the
+  /// scan is the body's surface, so both are off (the Fitter reads `shape.clothing_weight` and
+  /// `posture.clothing_distance` as 0): on bare bodies ρ, which outweighs the data term within
+  /// the scan's noise, held T_i inside it and took 2–3 cm off the chest and hip girths
+  /// (docs/RESULTS.md, "Design decisions").
+  Clothing clothing = Clothing::kDressed;
   /// Step 4 un-skins the frames to the standard posture on the subject's own skeleton, its
   /// postures read from the frames' regressed joints (fit/unpose.h, fit_subject_rig); false =
   /// on the template's skeleton by the step-2 postures, as the paper.
