@@ -167,7 +167,7 @@ section_accuracy() {
 section_squat() {
   need "$TESTS" || return
   if q; then
-    run "$TESTS" --gtest_filter='FitAccuracy.SquatThirtyOneFramesTrackedWithoutDrift' \
+    run "$TESTS" --gtest_filter='FitAccuracy.SquatThirtyOneFramesTrackedWithoutDrift*' \
       --gtest_output="json:$OUT/squat/gtest.json"
   else
     run "$TESTS" --gtest_also_run_disabled_tests --gtest_filter='FitAccuracy.*Squat*' \

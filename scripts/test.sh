@@ -2,8 +2,9 @@
 # The test command of the README (and of CI, through .ci/run):
 #   1. configure (Release) if needed, build, and run the whole GoogleTest suite through CTest;
 #   2. the sanitizer pass: a second build tree with AddressSanitizer + UndefinedBehaviorSanitizer
-#      (BODYSHAPE_SANITIZE=ON) running a fast subset of the suites. On by default in CI
-#      (CI=true); elsewhere opt in with BODYSHAPE_SANITIZE_TESTS=1 (or opt out with =0).
+#      (BODYSHAPE_SANITIZE=ON) building and running a fast subset of the suites (only the
+#      files that define them). On by default in CI (CI=true); elsewhere opt in with
+#      BODYSHAPE_SANITIZE_TESTS=1 (or opt out with =0).
 # Extra arguments go to the first ctest run (e.g. `bash scripts/test.sh -R Assets`).
 # Exits non-zero when a build or any test fails (both passes run, so one report shows all).
 #
@@ -34,10 +35,16 @@ ctest --test-dir "$BUILD_DIR" --output-on-failure --no-tests=error -j "$JOBS" "$
 # --- 2. The sanitizer pass. ---
 if [ "$SANITIZE" = "1" ]; then
   read -r -a suites <<<"$SANITIZE_SUITES"
-  regex="^($(IFS='|'; echo "${suites[*]}"))[A-Za-z0-9_]*\\."
+  alternatives="$(IFS='|'; echo "${suites[*]}")"
+  regex="^($alternatives)[A-Za-z0-9_]*\\."
+  # Only the test files that define these suites are built under the sanitizers.
+  files=$(grep -rlE "^TEST(_F|_P)?\(($alternatives)[A-Za-z0-9_]*," tests | sort | sed 's#^tests/##' |
+    paste -sd';')
+  [ -n "$files" ] || { echo "test.sh: no test file defines the suites ${suites[*]}" >&2; exit 1; }
   echo "test.sh: sanitizer pass (ASan+UBSan, $SANITIZE_DIR) on suites: ${suites[*]}"
   cmake -S . -B "$SANITIZE_DIR" -G Ninja -DBODYSHAPE_SANITIZE=ON \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBODYSHAPE_BUILD_BENCH=OFF >/dev/null
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBODYSHAPE_BUILD_BENCH=OFF -DBODYSHAPE_PYTHON=OFF \
+    -DBODYSHAPE_TEST_FILES="$files" >/dev/null
   cmake --build "$SANITIZE_DIR" -j "$JOBS" --target bodyshape_tests
   # Any report is fatal (UBSan is built with -fno-sanitize-recover); print stacks.
   ASAN_OPTIONS=${ASAN_OPTIONS:-"detect_leaks=1:halt_on_error=1:strict_string_checks=1"} \

@@ -57,6 +57,98 @@ json seconds_json(const StageSeconds& s) {
           {"total", s.total()}};
 }
 
+namespace {
+
+// Steps 2 and 3 of a frame in numbers (SolverRun); each solver writes the fields it has.
+enum class Solver { kLandmarks, kScan, kShape };
+
+json solver_json(const SolverRun& s, Solver k) {
+  json j = {{"status", to_string(s.status)},
+            {"iterations", s.iterations},
+            {"initial_energy", s.initial_energy},
+            {"final_energy", s.final_energy},
+            {"seconds", s.seconds}};
+  if (k != Solver::kLandmarks) {
+    j["icp_iterations"] = s.icp_iterations;
+    j["mean_distance"] = s.mean_distance;
+  }
+  if (k == Solver::kScan) j["pairs"] = s.pairs;
+  if (k == Solver::kShape) {
+    j["stop_reason"] = s.stop_reason;
+    j["stages"] = s.stages;
+    j["smooth_weight"] = s.smooth_weight;
+    j["p95_distance"] = s.p95_distance;
+  }
+  return j;
+}
+
+SolverRun solver_from_json(const json& j) {
+  SolverRun s;
+  const std::string status = j.at("status").get<std::string>();
+  bool known = false;
+  for (SolverStatus v :
+       {SolverStatus::kConverged, SolverStatus::kMaxIterations, SolverStatus::kFailed})
+    if (status == to_string(v)) {
+      s.status = v;
+      known = true;
+    }
+  if (!known) throw std::runtime_error("unknown solver status '" + status + "'");
+  s.iterations = j.at("iterations").get<int>();
+  s.initial_energy = j.at("initial_energy").get<double>();
+  s.final_energy = j.at("final_energy").get<double>();
+  s.seconds = j.at("seconds").get<double>();
+  s.icp_iterations = j.value("icp_iterations", 0);
+  s.mean_distance = j.value("mean_distance", 0.0);
+  s.pairs = j.value("pairs", 0);
+  s.stop_reason = j.value("stop_reason", "");
+  s.stages = j.value("stages", 0);
+  s.smooth_weight = j.value("smooth_weight", 0.0);
+  s.p95_distance = j.value("p95_distance", 0.0);
+  return s;
+}
+
+json posture_fit_json(const FrameFit& f) {
+  json j = {{"summary", f.posture_summary}};
+  if (f.landmark_fit) j["landmarks"] = solver_json(*f.landmark_fit, Solver::kLandmarks);
+  if (f.scan_fit) j["scan"] = solver_json(*f.scan_fit, Solver::kScan);
+  return j;
+}
+
+json shape_fit_json(const FrameFit& f) {
+  json j = {{"summary", f.shape_summary}};
+  if (f.shape_fit) j.update(solver_json(*f.shape_fit, Solver::kShape));
+  return j;
+}
+
+// posture_fit_json and shape_fit_json read back into f.
+void read_fit_records(const json& posture, const json& shape, FrameFit& f) {
+  f.posture_summary = posture.at("summary").get<std::string>();
+  if (posture.contains("landmarks")) f.landmark_fit = solver_from_json(posture["landmarks"]);
+  if (posture.contains("scan")) f.scan_fit = solver_from_json(posture["scan"]);
+  f.shape_summary = shape.at("summary").get<std::string>();
+  if (shape.contains("status")) f.shape_fit = solver_from_json(shape);
+}
+
+// The fields of save_frame_state's JSON into f (the mesh is read by the caller).
+void read_frame_state(const json& j, FrameFit& f) {
+  f.ok = j.at("ok").get<bool>();
+  f.failure = j.at("failure").get<std::string>();
+  f.landmarks_given = j.at("landmarks_given").get<bool>();
+  f.landmark_snap = j.at("landmark_snap").get<double>();
+  f.landmarks = landmarks_from_json(j.at("landmarks"));
+  f.fitted_landmarks = landmarks_from_json(j.at("fitted_landmarks"));
+  f.posture = posture_from_json(j.at("posture"));
+  f.mean_distance = j.at("mean_distance").get<double>();
+  f.p95_distance = j.at("p95_distance").get<double>();
+  const json& s = j.at("seconds");
+  f.seconds.landmarks = s.at("landmarks").get<double>();
+  f.seconds.posture = s.at("posture").get<double>();
+  f.seconds.shape = s.at("shape").get<double>();
+  read_fit_records(j.at("posture_fit"), j.at("shape_fit"), f);
+}
+
+}  // namespace
+
 std::string frame_name(int i, const char* ext) {
   char name[32];
   std::snprintf(name, sizeof name, "%03d%s", i, ext);
@@ -78,8 +170,8 @@ void save_frame_state(const fs::path& dir, const FrameFit& f, const std::string&
             {"mean_distance", f.mean_distance},
             {"p95_distance", f.p95_distance},
             {"seconds", seconds_json(f.seconds)},
-            {"posture_summary", f.posture_summary},
-            {"shape_summary", f.shape_summary}};
+            {"posture_fit", posture_fit_json(f)},
+            {"shape_fit", shape_fit_json(f)}};
   if (f.ok) write_ply(dir / frame_name(f.index, ".ply"), Mesh{f.fitted, F, {}, {}});
   write_text_atomic(dir / frame_name(f.index, ".json"), j.dump(1) + "\n");
 }
@@ -90,34 +182,27 @@ std::optional<FrameFit> load_frame_state(const fs::path& dir, int index,
                                          const Faces& F) {
   const fs::path jp = dir / frame_name(index, ".json");
   if (!fs::exists(jp)) return std::nullopt;
+  const auto unreadable = [&jp](const std::exception& e) {
+    return IOError(jp, std::string("unreadable resume state (") + e.what() +
+                           "); remove the state folder or run without --resume");
+  };
   json j;
   try {
     std::ifstream in(jp);
     j = json::parse(in);
   } catch (const std::exception& e) {
-    throw IOError(jp, std::string("unreadable resume state (") + e.what() +
-                          "); remove the state folder or run without --resume");
+    throw unreadable(e);
   }
   if (j.value("scan", "") != scan_file || j.value("scan_vertices", -1) != scan.num_vertices())
     throw IOError(jp, "resume state was written for another scan (" + j.value("scan", "?") +
                           "); remove it or run without --resume");
   FrameFit f;
   f.index = index;
-  f.ok = j.at("ok").get<bool>();
-  f.failure = j.at("failure").get<std::string>();
-  f.landmarks_given = j.at("landmarks_given").get<bool>();
-  f.landmark_snap = j.at("landmark_snap").get<double>();
-  f.landmarks = landmarks_from_json(j.at("landmarks"));
-  f.fitted_landmarks = landmarks_from_json(j.at("fitted_landmarks"));
-  f.posture = posture_from_json(j.at("posture"));
-  f.mean_distance = j.at("mean_distance").get<double>();
-  f.p95_distance = j.at("p95_distance").get<double>();
-  const json& s = j.at("seconds");
-  f.seconds.landmarks = s.at("landmarks").get<double>();
-  f.seconds.posture = s.at("posture").get<double>();
-  f.seconds.shape = s.at("shape").get<double>();
-  f.posture_summary = j.at("posture_summary").get<std::string>();
-  f.shape_summary = j.at("shape_summary").get<std::string>();
+  try {
+    read_frame_state(j, f);
+  } catch (const std::exception& e) {
+    throw unreadable(e);
+  }
   if (f.ok) {
     const Mesh m = read_mesh(dir / frame_name(index, ".ply"));
     if (m.V.rows() != F.maxCoeff() + 1 || m.F != F)
@@ -155,8 +240,8 @@ void write_fit_result(const fs::path& out, const FitRun& run, const Faces& F,
               {"landmarks", landmarks_json(f.landmarks)},
               {"posture", posture_json(f.posture)},
               {"seconds", seconds_json(f.seconds)},
-              {"posture_fit", f.posture_summary},
-              {"shape_fit", f.shape_summary},
+              {"posture_fit", posture_fit_json(f)},
+              {"shape_fit", shape_fit_json(f)},
               {"restriction", f.restriction_summary}};
     if (f.ok) {
       e["fitted_landmarks"] = landmarks_json(f.fitted_landmarks);

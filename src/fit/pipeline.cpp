@@ -72,6 +72,35 @@ const char* to_string(ScaleSource s) {
   return enum_name(names, s);
 }
 
+SolverRun solver_run(const PostureFitResult& r) {
+  SolverRun s;
+  s.status = r.status;
+  s.iterations = r.iterations;
+  s.icp_iterations = r.icp_iterations;
+  s.initial_energy = r.initial_energy;
+  s.final_energy = r.final_energy;
+  s.mean_distance = r.mean_distance;
+  s.pairs = r.pairs;
+  s.seconds = r.seconds;
+  return s;
+}
+
+SolverRun solver_run(const ShapeFitResult& r) {
+  SolverRun s;
+  s.status = r.status;
+  s.stop_reason = r.stop_reason;
+  s.iterations = r.iterations;
+  s.icp_iterations = r.icp_iterations;
+  s.stages = static_cast<int>(r.stages.size());
+  s.initial_energy = r.initial_energy;
+  s.final_energy = r.final_energy;
+  s.smooth_weight = r.final_smooth_weight;
+  s.mean_distance = r.mean_distance;
+  s.p95_distance = r.p95_distance;
+  s.seconds = r.seconds;
+  return s;
+}
+
 PostureFitOptions FitOptions::lbfgs_posture_options() {
   PostureFitOptions o;
   o.solver = SolverKind::kLbfgs;
@@ -191,6 +220,7 @@ void Fitter::shape_step(const ScanIndex& tree, FrameFit& f) const {
     const ShapeFitResult sh = fit_shape(posed, model_.rigged.F, tree, options_.shape);
     f.seconds.shape = seconds_since(t0);
     f.shape_summary = sh.summary();
+    f.shape_fit = solver_run(sh);
     if (sh.status == SolverStatus::kFailed || !sh.V.allFinite()) {
       f.failure = "shape fitting failed (" + f.shape_summary + ")";
       return;
@@ -263,6 +293,8 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     f.seconds.posture = seconds_since(t0);
     f.posture = nn.posture;
     f.posture_summary = "E_lnd: " + lnd.summary() + "; E_nn: " + nn.summary();
+    f.landmark_fit = solver_run(lnd);
+    f.scan_fit = solver_run(nn);
     if (lnd.status == SolverStatus::kFailed || nn.status == SolverStatus::kFailed ||
         !finite(f.posture)) {
       f.failure = "posture fitting failed (" + f.posture_summary + ")";

@@ -146,6 +146,11 @@ RenderOptions render_options(const ReportOptions& o) {
   return ro;
 }
 
+// A step's one-line summary in result.json (frames[i].posture_fit.summary, ...).
+std::string summary(const ojson& frame, const char* step) {
+  return frame.contains(step) && frame[step].is_object() ? str(frame[step], "summary") : "";
+}
+
 std::string mm(double metres) {
   return fixed(metres * 1000, 1);
 }
@@ -354,8 +359,8 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
     p.heading(2, "Solver summaries per frame");
     Rows s{{"frame", "posture fit", "shape fit", "restriction"}};
     for (const auto& f : frames)
-      s.push_back({std::to_string(f["index"].get<int>()), str(f, "posture_fit"),
-                   str(f, "shape_fit"), str(f, "restriction")});
+      s.push_back({std::to_string(f["index"].get<int>()), summary(f, "posture_fit"),
+                   summary(f, "shape_fit"), str(f, "restriction")});
     p.table(s, true);
   }
 

@@ -332,22 +332,6 @@ const SquatErrors& clean_squat() {
   return e;
 }
 
-// "Every frame tracked; predicted landmarks within 3 cm of the truth on average; no drift (the
-// error of frame i and frame 32−i differ by at most 3 mm)". Asserted here: every frame tracked,
-// the step-1 predictions within 3 cm, the fitted body's landmarks within 3 cm and without drift,
-// and no drift of the paper's error (the distance to the scan, §6.3). The true body's error is
-// printed. The drift of the predictions is the next test.
-TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDrift) {
-  const SquatErrors& e = clean_squat();
-  print_squat("clean", e);
-  ASSERT_EQ(e.failed, 0);
-  ASSERT_EQ(e.predicted.size(), 31u);
-  EXPECT_LT(mean_of(e.predicted, 1), 0.03);  // frame 1's are given
-  EXPECT_LT(mean_of(e.fitted, 1), 0.03);
-  EXPECT_LE(drift(e.fitted, 2), 0.003);
-  EXPECT_LE(drift(e.to_scan), 0.003);
-}
-
 // The drift check applied to the step-1 predictions themselves. It fails (docs/RESULTS.md,
 // "Squat tracking and noise": the predictions err most at the deepest frames, where the motion
 // turns and the constant-velocity extrapolation overshoots), so it is disabled; run with
@@ -379,12 +363,25 @@ NoiseOptions e3_noise(bool gaussian, bool outliers, bool holes, std::uint64_t se
   return n;
 }
 
-// The three corruptions at once on every frame: one more 31-frame fit (about 2.5 minutes).
-// Without the scan filter (FitOptions::scan_smoothing_iterations = 0, the paper) the Gaussian
-// noise alone doubles the error to the truth (docs/RESULTS.md, "Scan noise").
-TEST(FitAccuracy, SquatThirtyOneFramesNoiseOutliersAndHolesRaiseTheErrorByAtMostHalf) {
+// "Every frame tracked; predicted landmarks within 3 cm of the truth on average; no drift (the
+// error of frame i and frame 32−i differ by at most 3 mm)": every frame tracked, the step-1
+// predictions within 3 cm, the fitted body's landmarks within 3 cm and without drift, and no
+// drift of the paper's error (the distance to the scan, §6.3); the true body's error is printed.
+// Then the three corruptions at once on every frame: one more 31-frame fit, in the same test so
+// that the clean one runs once (every test is a process of its own). Without the scan filter
+// (FitOptions::scan_smoothing_iterations = 0, the paper) the Gaussian noise alone doubles the
+// error to the truth (docs/RESULTS.md, "Scan noise").
+TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDriftAndNoiseRaisesTheErrorByAtMostHalf) {
+  const SquatErrors& e = clean_squat();
+  print_squat("clean", e);
+  ASSERT_EQ(e.failed, 0);
+  ASSERT_EQ(e.predicted.size(), 31u);
+  EXPECT_LT(mean_of(e.predicted, 1), 0.03);  // frame 1's are given
+  EXPECT_LT(mean_of(e.fitted, 1), 0.03);
+  EXPECT_LE(drift(e.fitted, 2), 0.003);
+  EXPECT_LE(drift(e.to_scan), 0.003);
   expect_at_most_half_worse("noise + outliers + holes",
-                            fit_squat(e3_noise(true, true, true, 12300)), clean_squat());
+                            fit_squat(e3_noise(true, true, true, 12300)), e);
 }
 
 // Each corruption alone: three more fits, so disabled in the default suite; run with

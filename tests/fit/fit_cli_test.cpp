@@ -106,7 +106,7 @@ TEST(FitCliOptions, ClothingIsRecordedAndAppliesToTheMainMethodOnly) {
     EXPECT_EQ(json::parse(read_text_file(tmp / c / "result.json")).value("clothing", ""), c);
   }
   const auto shape_summary = [&](const std::string& c) {
-    return json::parse(read_text_file(tmp / c / "result.json"))["frames"][0]["shape_fit"]
+    return json::parse(read_text_file(tmp / c / "result.json"))["frames"][0]["shape_fit"]["summary"]
         .get<std::string>();
   };
   EXPECT_NE(shape_summary("dressed"), shape_summary("minimal"));

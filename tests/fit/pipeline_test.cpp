@@ -325,6 +325,13 @@ TEST(FitCli, WritesItsOutputsAndResumes) {
   EXPECT_EQ(r["shape"]["coefficients"].size(),
             static_cast<size_t>(proxy_test_model().shape_space.num_components()));
   const Mesh first = read_mesh(tmp / "fit/body_standard.ply");
+  // Steps 2 and 3 in numbers: E_nn kept pairs of the template, E_shape brought T_i near the scan.
+  const nlohmann::json& f0 = r["frames"][0];
+  EXPECT_GT(f0["posture_fit"]["scan"]["pairs"].get<int>(), 0) << f0["posture_fit"];
+  EXPECT_LE(f0["posture_fit"]["scan"]["final_energy"].get<double>(),
+            f0["posture_fit"]["scan"]["initial_energy"].get<double>());
+  EXPECT_GT(f0["shape_fit"]["iterations"].get<int>(), 0) << f0["shape_fit"];
+  EXPECT_LT(f0["shape_fit"]["mean_distance"].get<double>(), 0.015) << f0["shape_fit"];
 
   // Interrupted after frame 1: the state of frame 2 and the result are gone.
   std::filesystem::remove(tmp / "fit/result.json");
@@ -333,6 +340,13 @@ TEST(FitCli, WritesItsOutputsAndResumes) {
   EXPECT_NE(out.find("resumed"), std::string::npos) << out;
   const Mesh again = read_mesh(tmp / "fit/body_standard.ply");
   EXPECT_LT((again.V - first.V).cwiseAbs().maxCoeff(), 1e-9);
+  // The resumed frames' records come back from their state unchanged.
+  nlohmann::json resumed;
+  std::ifstream(tmp / "fit/result.json") >> resumed;
+  for (int i : {0, 1}) {
+    EXPECT_EQ(resumed["frames"][i]["posture_fit"], r["frames"][i]["posture_fit"]) << i;
+    EXPECT_EQ(resumed["frames"][i]["shape_fit"], r["frames"][i]["shape_fit"]) << i;
+  }
   // A fresh run into the finished folder is refused before fitting and touches nothing;
   // --force and --resume exclude each other.
   EXPECT_NE(testing::run_cli(args, &out), 0);

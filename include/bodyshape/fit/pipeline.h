@@ -136,6 +136,25 @@ struct StageSeconds {
 };
 
 /// One frame after steps 1–3 (and 4 once restrict() ran).
+/// One solver's run on one frame in numbers (result.json frames[i].posture_fit and shape_fit;
+/// docs/FIT.md). Fields that a solver does not have stay 0 (or empty).
+struct SolverRun {
+  SolverStatus status = SolverStatus::kConverged;
+  std::string stop_reason;    ///< E_shape: why it stopped
+  int iterations = 0;         ///< solver iterations, summed over ICP steps
+  int icp_iterations = 0;     ///< E_nn, E_shape: correspondence updates
+  int stages = 0;             ///< E_shape: ω_smooth stages
+  double initial_energy = 0;  ///< E_lnd, E_nn: m²; E_shape: its three terms summed
+  double final_energy = 0;
+  double smooth_weight = 0;  ///< E_shape: ω_smooth of the last stage
+  double mean_distance = 0;  ///< E_nn: of its kept pairs; E_shape: T_i to the scan (metres)
+  double p95_distance = 0;   ///< E_shape: 95th percentile of the same distances, metres
+  int pairs = 0;             ///< E_nn: pairs kept by the normal test
+  double seconds = 0;
+};
+SolverRun solver_run(const PostureFitResult& r);
+SolverRun solver_run(const ShapeFitResult& r);
+
 struct FrameFit {
   int index = 0;
   bool ok = false;
@@ -152,7 +171,10 @@ struct FrameFit {
   double mean_distance = 0;  ///< body (or T_i before step 4) to scan, mean, metres
   double p95_distance = 0;   ///< 95th percentile
   StageSeconds seconds;
-  std::string posture_summary, shape_summary, restriction_summary;
+  std::string posture_summary, shape_summary, restriction_summary;  ///< one line each, for people
+  /// Steps 2 (E_lnd, then E_nn) and 3 in numbers; empty where the step did not run (posture
+  /// given, step 3 skipped, S-SCAPE).
+  std::optional<SolverRun> landmark_fit, scan_fit, shape_fit;
 };
 
 /// The shape estimate of step 4.
