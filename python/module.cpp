@@ -18,7 +18,8 @@ namespace pyb = pybind11;
 PYBIND11_MODULE(bodyshape, m) {
   m.doc() =
       "Body shape and posture of a dressed person from 3D scans (Wuhrer et al. 2014).\n\n"
-      "Arrays: vertices V are (n, 3) float64 in metres (Y up, the body facing +Z), faces F are "
+      "Arrays: vertices V are (n, 3) float64 in metres (a model's bodies Y up, facing +Z; "
+      "scans in any orientation), faces F are "
       "(m, 3) int32 vertex indices of counter-clockwise triangles. Landmarks are dicts "
       "name -> (3,) float64 (metres) over LANDMARK_NAMES. Errors: ValueError for bad input, "
       "OSError for files that cannot be read or written, with the library's messages. "

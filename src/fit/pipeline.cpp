@@ -9,6 +9,7 @@
 #include "bodyshape/core/clock.h"
 #include "bodyshape/core/enum_names.h"
 #include "bodyshape/core/error.h"
+#include "bodyshape/fit/canonical_frame.h"
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/geodesic/fast_marching.h"
 #include "bodyshape/geodesic/sampling.h"
@@ -35,6 +36,31 @@ void guarded(FrameFit& f, Steps&& steps) {
   } catch (const std::exception& e) {
     f.failure = e.what();
   }
+}
+
+// A frame's results moved by m: everything with a place that the frame holds (a frame that
+// failed before step 1 or 2 ran has zero landmarks and no posture summary); distances and times
+// stay.
+FrameFit moved(FrameFit f, const RigidMotion& m, const Skeleton& s) {
+  if (!f.landmarks.isZero(0)) f.landmarks = m.apply(f.landmarks);
+  if (!f.fitted_landmarks.isZero(0)) f.fitted_landmarks = m.apply(f.fitted_landmarks);
+  if (!f.posture_summary.empty()) f.posture = apply(m, s, f.posture);
+  if (f.fitted.rows() > 0) f.fitted = m.apply(f.fitted);
+  if (f.body.rows() > 0) f.body = m.apply(f.body);
+  return f;
+}
+
+// A frame's results in the fit's frame rounded to kFrameGrid (fit/canonical_frame.h). A frame
+// handed out (and saved for --resume) in the input's frame and moved back differs from it by
+// rounding, and a sequence's later frames start from it; on the grid the two are the same bit
+// for bit, so a resumed run goes on exactly as the uninterrupted one.
+FrameFit frame_on_grid(FrameFit f) {
+  f.landmarks = on_frame_grid(f.landmarks);
+  f.fitted_landmarks = on_frame_grid(f.fitted_landmarks);
+  const PostureVector x = to_vector(f.posture);
+  f.posture = from_vector((x / kFrameGrid).array().round().matrix() * kFrameGrid);
+  if (f.fitted.rows() > 0) f.fitted = on_frame_grid(f.fitted);
+  return f;
 }
 
 }  // namespace
@@ -451,23 +477,48 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
   if (postures && static_cast<int>(given.size()) != n)
     throw InvalidInput("fit: postures mode needs landmarks for every scan (" +
                        std::to_string(given.size()) + " sets for " + std::to_string(n) + " scans)");
+  // The fit runs in the template's frame (fit/canonical_frame.h, DESIGN §6 "Frame"): scans and
+  // landmarks are moved by the rigid motion that takes the given landmarks onto the template's
+  // (one motion for a sequence, from its first frame's; one per static scan) and rounded to
+  // kFrameGrid; the frames are handed to the callbacks and returned in the input's frame. The
+  // standard-posture body, un-skinned to the template's place, needs no move.
+  const Skeleton& skeleton = fitter.model().rigged.skeleton;
+  const auto to_template = [&](const LandmarkPositions& l) {
+    // Non-finite landmarks are refused, naming the landmark, by step 1.
+    return l.allFinite() ? motion_to_template(fitter.model().rigged, l) : RigidMotion{};
+  };
+  std::vector<RigidMotion> motion(static_cast<size_t>(n), to_template(given.front()));
+  std::vector<Mesh> moved_scans;
+  moved_scans.reserve(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    if (postures && i > 0) motion[size_t(i)] = to_template(given[size_t(i)]);
+    moved_scans.push_back(on_frame_grid(motion[size_t(i)].apply(scans[size_t(i)])));
+  }
+  const auto back = [&](const FrameFit& f, size_t i) {
+    return moved(f, motion[i].inverse(), skeleton);
+  };
+
   FitRun run;
   run.frames.reserve(static_cast<size_t>(n));  // `previous` points into it
   const FrameFit* previous = nullptr;
   const FrameFit* before = nullptr;  // the successful frame before `previous`
   for (int i = 0; i < n; ++i) {
+    const RigidMotion& m = motion[static_cast<size_t>(i)];
     std::optional<FrameFit> f;
     if (callbacks.load) f = callbacks.load(i);
     const bool resumed = f.has_value();
-    if (!f) {
+    if (f) {
+      f = frame_on_grid(moved(std::move(*f), m, skeleton));
+    } else {
       std::optional<LandmarkPositions> lm;
-      if (postures || i == 0) lm = given[static_cast<size_t>(i)];
+      if (postures || i == 0) lm = on_frame_grid(m.apply(given[static_cast<size_t>(i)]));
       if (!lm && !previous) {
         f = FrameFit{};
         f->index = i;
         f->failure = "no landmarks: every earlier frame failed, nothing to track from";
       } else {
-        f = fitter.fit_frame(scans[static_cast<size_t>(i)], i, lm, previous, before);
+        f = frame_on_grid(
+            fitter.fit_frame(moved_scans[static_cast<size_t>(i)], i, lm, previous, before));
       }
     }
     run.frames.push_back(std::move(*f));
@@ -476,9 +527,10 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
       previous = &run.frames.back();
     }
     run.failed += run.frames.back().ok ? 0 : 1;
-    if (callbacks.finished) callbacks.finished(run.frames.back(), resumed);
+    if (callbacks.finished) callbacks.finished(back(run.frames.back(), size_t(i)), resumed);
   }
-  run.shape = fitter.restrict(run.frames, scans);
+  run.shape = fitter.restrict(run.frames, moved_scans);
+  for (size_t i = 0; i < run.frames.size(); ++i) run.frames[i] = back(run.frames[i], i);
   return run;
 }
 

@@ -10,13 +10,26 @@
 
 namespace bodyshape {
 
-double detect_unit_factor(double height, const ScanInputOptions& o) {
+double unit_factor_from_area(double area, const ScanInputOptions& o) {
   for (const double f : {1.0, 0.01, 0.001}) {
-    const double h = height * f;
-    if (h >= o.min_height && h <= o.max_height) return f;
+    const double a = area * f * f;
+    if (a >= o.min_area && a <= o.max_area) return f;
   }
   return 0;
 }
+
+namespace {
+
+// The length of the body along the landmark tree from the head to the ankles (head_top, sternum,
+// navel, crotch, then knee and ankle, the mean of both sides; DESIGN §4): about 90 % of the
+// height, in any posture and orientation.
+double length_along_body(const LandmarkPositions& l) {
+  const auto d = [&](int a, int b) { return (l.row(a) - l.row(b)).norm(); };
+  const double trunk = d(0, 1) + d(1, 2) + d(2, 3);
+  return trunk + 0.5 * (d(3, 10) + d(10, 12) + d(3, 11) + d(11, 13));
+}
+
+}  // namespace
 
 PreparedScan prepare_scan(Mesh mesh, const std::string& source, const ScanInputOptions& o) {
   const auto fail = [&](const std::string& problem) {
@@ -29,22 +42,23 @@ PreparedScan prepare_scan(Mesh mesh, const std::string& source, const ScanInputO
   if (mesh.F.minCoeff() < 0 || mesh.F.maxCoeff() >= mesh.num_vertices())
     fail("a face index is out of range");
 
+  // Units (DESIGN §2): from the surface area, which neither the posture nor the orientation
+  // changes (a crouching or lying person has no height to go by).
   PreparedScan out;
-  const BoundingBox box = bounding_box(mesh.V);
-  const double height = box.max.y() - box.min.y();
-  out.unit_factor = detect_unit_factor(height, o);
+  const double area = face_areas(mesh.V, mesh.F).sum();
+  out.unit_factor = unit_factor_from_area(area, o);
   if (out.unit_factor == 0) {
     std::ostringstream s;
-    s << "vertical extent " << height << " (file units) is no person's height in m, cm or mm ("
-      << o.min_height << "–" << o.max_height << " m expected, Y up)";
+    s << "surface area " << area << " (file units squared) is no person's in m², cm² or mm² ("
+      << o.min_area << "–" << o.max_area << " m² expected)";
     fail(s.str());
   }
   if (out.unit_factor != 1) {
     mesh.V *= out.unit_factor;
     std::ostringstream s;
-    s << "scan " << source << ": height " << height << " looks like "
+    s << "scan " << source << ": surface area " << area << " (file units squared) looks like "
       << (out.unit_factor == 0.01 ? "centimetres" : "millimetres") << "; converted to metres ("
-      << height * out.unit_factor << " m)";
+      << area * out.unit_factor * out.unit_factor << " m²)";
     out.messages.push_back(s.str());
   }
 
@@ -139,7 +153,7 @@ std::vector<std::string> check_fit_landmarks(std::vector<LandmarkPositions>& giv
   for (size_t i = 0; i < used && i < n; ++i) {
     // Landmarks in the scan's (wrong) unit: a file saying "m" but holding millimetres.
     const double f = unit_factors[i];
-    const double h = given[i].col(1).maxCoeff() - given[i].col(1).minCoeff();
+    const double h = length_along_body(given[i]);
     if (f != 1 && h * f > 0.2 && h * f < 2.5 && h > 2.5) {
       given[i] *= f;
       notes.push_back("landmarks of scan " + std::to_string(i) +

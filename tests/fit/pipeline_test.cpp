@@ -242,10 +242,11 @@ TEST(Pipeline, OptionsAreHonouredAndOutOfRangeOptionsRefused) {
 }
 
 TEST(ScanInput, UnitsAreDetectedAndConverted) {
-  EXPECT_EQ(detect_unit_factor(1.75), 1.0);
-  EXPECT_EQ(detect_unit_factor(175), 0.01);
-  EXPECT_EQ(detect_unit_factor(1750), 0.001);
-  EXPECT_EQ(detect_unit_factor(17.5), 0.0);
+  // From the surface area (m², cm², mm²); a body in decimetres fits none of them.
+  EXPECT_EQ(unit_factor_from_area(1.8), 1.0);
+  EXPECT_EQ(unit_factor_from_area(1.8e4), 0.01);
+  EXPECT_EQ(unit_factor_from_area(1.8e6), 0.001);
+  EXPECT_EQ(unit_factor_from_area(180), 0.0);
   Mesh m = cylinder(0.15, 0.15, 1.7, 32, 20);
   m.V *= 1000;
   const PreparedScan p = prepare_scan(m, "scan.ply");
@@ -260,7 +261,38 @@ TEST(ScanInput, UnitsAreDetectedAndConverted) {
     FAIL();
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("giant.ply"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("no person's"), std::string::npos);
   }
+}
+
+// A person lying along X (or crouching) has no height to go by: 0.3 m "tall" in millimetres
+// was refused when the units came from the vertical extent. The area does not change.
+TEST(ScanInput, LyingBodyInMillimetresIsConverted) {
+  Mesh lying = cylinder(0.15, 0.15, 1.7, 32, 20);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).matrix();
+  lying.V = lying.V * turn.transpose() * 1000.0;
+  const Eigen::Vector3d extent = lying.V.colwise().maxCoeff() - lying.V.colwise().minCoeff();
+  ASSERT_NEAR(extent.x(), 1700, 1e-6);
+  ASSERT_LT(extent.y(), 301);
+  const PreparedScan p = prepare_scan(lying, "lying.ply");
+  EXPECT_EQ(p.unit_factor, 0.001);
+  EXPECT_NEAR(p.mesh.V.col(0).maxCoeff() - p.mesh.V.col(0).minCoeff(), 1.7, 1e-9);
+  ASSERT_EQ(p.messages.size(), 1u);
+  EXPECT_NE(p.messages[0].find("lying.ply"), std::string::npos);
+  EXPECT_NE(p.messages[0].find("millimetres"), std::string::npos);
+
+  // Its landmarks, left in millimetres, are converted with it: their length along the body is
+  // no person's in metres whatever the orientation (a set along the cylinder's axis, X).
+  LandmarkPositions lm;
+  for (int k = 0; k < kNumLandmarks; ++k)
+    lm.row(k) = Eigen::RowVector3d(1700.0 * k / kNumLandmarks - 850, 150, 0);
+  std::vector<LandmarkPositions> given{lm};
+  const auto notes =
+      check_fit_landmarks(given, {p.mesh}, {p.unit_factor}, {"lying.ply"}, true, "lm.json", true);
+  EXPECT_NEAR(given[0](0, 0), lm(0, 0) * 0.001, 1e-12);
+  bool converted = false;
+  for (const std::string& n : notes) converted = converted || n.find("converted") != n.npos;
+  EXPECT_TRUE(converted);
 }
 
 TEST(ScanInput, DebrisIsDroppedAndBadScansRejected) {

@@ -254,6 +254,9 @@ struct FitRun {
 /// Steps 1–4 over all scans. `given`: landmarks of the first scan (sequence mode; more are
 /// ignored) or of every scan (postures mode). In a sequence each frame starts from the last
 /// frame that succeeded; a failed frame is kept with its reason and left out of the restriction.
+/// The fit runs in the template's frame (fit/canonical_frame.h; DESIGN §6, "Frame"), so it is
+/// equivariant to a rigid motion of the scans and landmarks: the frames (also as `callbacks`
+/// see and load them) are in the input's frame, the standard-posture body in the template's.
 FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
                  const std::vector<LandmarkPositions>& given, const FitCallbacks& callbacks = {});
 

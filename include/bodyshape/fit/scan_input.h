@@ -17,11 +17,13 @@ namespace bodyshape {
 class ScanIndex;
 
 struct ScanInputOptions {
-  /// Bodies are 0.5–2.5 m tall (children to the tallest adults). A scan whose vertical extent
-  /// is 100–1000 times that is taken to be in centimetres or millimetres and converted; anything
-  /// else outside the range is an error (DESIGN §2: metres, Y up).
-  double min_height = 0.5;
-  double max_height = 2.5;
+  /// A person's surface is 0.1–8 m² (an adult's skin is 1.5–2.5 m²; the range also holds a
+  /// small child, a scan with large holes, and loose clothes). Unlike the height, the area does
+  /// not depend on the posture or the orientation. A scan whose area is 10⁴ or 10⁶ times that is
+  /// taken to be in centimetres or millimetres and converted; anything else outside the range
+  /// is an error (DESIGN §2). The ranges of the three units do not overlap.
+  double min_area = 0.1;
+  double max_area = 8;
   /// Connected components with fewer vertices than this fraction of the scan are dropped as
   /// debris (floating scanner artefacts); the body may still come in several large pieces.
   double min_component_fraction = 0.002;
@@ -41,9 +43,9 @@ struct PreparedScan {
 /// file and the problem otherwise.
 PreparedScan prepare_scan(Mesh mesh, const std::string& source, const ScanInputOptions& o = {});
 
-/// The length factor (1, 0.01, 0.001) that makes a body of vertical extent `height` (in file
-/// units) plausible; 0 if none does.
-double detect_unit_factor(double height, const ScanInputOptions& o = {});
+/// The length factor (1, 0.01, 0.001) that makes a scan of surface area `area` (in file units
+/// squared) plausible as a person's; 0 if none does.
+double unit_factor_from_area(double area, const ScanInputOptions& o = {});
 
 struct LandmarkSnapOptions {
   /// A given landmark farther than this from the scan (metres) is an error: it belongs to
@@ -60,7 +62,8 @@ LandmarkPositions snap_landmarks(const LandmarkPositions& given, const ScanIndex
 /// The landmark sets of a fit checked against its scans (after `prepare_scan`), in place, before
 /// any fitting: with `per_scan` (postures mode) there must be one set per scan, otherwise only the
 /// first set is used (a note says so if there are more); a set left in its scan's file units
-/// (the scan was converted from cm or mm, its landmarks were not) is converted the same way; a
+/// (the scan was converted from cm or mm, its landmarks were not: their length along the body,
+/// head to ankles, is no person's in metres but is in the scan's unit) is converted the same way; a
 /// mirrored set (left and right swapped, `landmarks_mirrored`) is refused. Errors name `source`
 /// (an IOError if `source_is_file`, else InvalidInput) and the scan. Returns the notes for the
 /// user.
