@@ -13,7 +13,6 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libcsv-dev python3-numpy ca-certificates
   chromium  # headless, for the report page's browser test (tests/report)
-  gnuplot-nox  # the plots of `bodyshape eval` (run as a program, SVG and pngcairo terminals)
   pybind11-dev python3-dev python3-pytest  # the Python module (python/, docs/PYTHON.md) and its tests
 )
 missing=()

@@ -424,8 +424,8 @@ def render_e1(ctx):
         rows.append(["fits where ours is closer", "%d of %d" % (closer, len(both)), ""])
     out = [eval_intro(ctx, m), table(
         ["distance of result vertices to their true vertices (mm)", "ours", "S-SCAPE"], rows), ""]
-    name = "eval_e1_cumulative_%s.png" % ("quick" if m["options"].get("quick") else "full")
-    img = ctx.image("e1_cumulative.png", name, "E1 cumulative distribution")
+    name = "eval_e1_cumulative_%s.svg" % ("quick" if m["options"].get("quick") else "full")
+    img = ctx.image("e1_cumulative.svg", name, "E1 cumulative distribution")
     if img:
         out += [img, ""]
     return "\n".join(out)
@@ -460,7 +460,7 @@ def render_e2(ctx):
     for stem, alt in (("e2_cumulative", "E2 cumulative distance to the scan"),
                       ("e2_measurements", "E2 measurement errors"),
                       ("e2_postures_curve", "E2 error against the number of postures")):
-        img = ctx.image(stem + ".png", "eval_%s%s.png" % (
+        img = ctx.image(stem + ".svg", "eval_%s%s.svg" % (
             stem, "_quick" if m["options"].get("quick") else ""), alt)
         if img:
             out.append(img)
@@ -507,7 +507,7 @@ def render_e3(ctx):
            "per sequence: %s." % (n, failed, ", ".join(secs)), ""]
     q = "_quick" if m["options"].get("quick") else ""
     for k, name in METHODS:
-        img = ctx.image("e3_%s_per_frame.png" % k, "eval_e3_%s_per_frame_%d%s.png" % (k, n, q),
+        img = ctx.image("e3_%s_per_frame.svg" % k, "eval_e3_%s_per_frame_%d%s.svg" % (k, n, q),
                         "E3, %s, per frame" % name)
         if img:
             out.append(img)
@@ -552,7 +552,7 @@ def render_e4(ctx):
     for stem, alt in (("e4_truth_error", "E4 truth error per frame"),
                       ("e4_inside", "E4 share inside the scan"),
                       ("e4_measurements", "E4 measurement errors")):
-        img = ctx.image(stem + ".png", "eval_%s%s.png" % (stem, q), alt)
+        img = ctx.image(stem + ".svg", "eval_%s%s.svg" % (stem, q), alt)
         if img:
             out.append(img)
     out.append("")
@@ -573,7 +573,7 @@ def render_budget(ctx):
     """The hook for `bodyshape eval budget`: its metrics.json's `rows` (population → row →
     vertex and measurement errors) as one table per population; any other metrics.json
     generically (headline, then every per-method number), so that a first run of a changed
-    command still fills its markers. Pictures of the folder are copied as eval_budget_*.png."""
+    command still fills its markers. Pictures of the folder are copied as eval_budget_*.svg."""
     m = ctx.json("metrics.json")
     out = [eval_intro(ctx, m)]
     if m.get("protocol"):
@@ -615,8 +615,8 @@ def render_budget(ctx):
                                                     for k, v in flat]), ""]
     q = "_quick" if m.get("options", {}).get("quick") else ""
     for f in sorted(os.listdir(ctx.dir)):
-        if f.endswith(".png"):
-            img = ctx.image(f, "eval_budget_%s%s.png" % (f[:-4], q), f[:-4])
+        if f.endswith(".svg"):
+            img = ctx.image(f, "eval_budget_%s%s.svg" % (f[:-4], q), f[:-4])
             if img:
                 out.append(img)
     out.append("")

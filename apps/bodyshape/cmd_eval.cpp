@@ -1,6 +1,6 @@
 // `bodyshape eval E1|E2|E3|E4 --out DIR [--quick]`: the paper's evaluation protocols (§6,
 // DESIGN §11) on generated data, both methods (ours and the S-SCAPE baseline) trained and fitted
-// on identical work; metrics.json, CSV tables and plots (SVG + PNG) in DIR (eval/eval.h).
+// on identical work; metrics.json, CSV tables and plots (SVG, data as CSV) in DIR (eval/eval.h).
 #include <iostream>
 #include <memory>
 
@@ -15,8 +15,7 @@ namespace {
 
 const CommandRegistrar kEval(950, [](CLI::App& app) {
   struct Args {
-    std::string experiment, out, assets, resolution = "proxy:female1605", model_cache,
-                                         gnuplot = "gnuplot";
+    std::string experiment, out, assets, resolution = "proxy:female1605", model_cache;
     bool quick = false;
     EvalSizes sizes;
     std::uint64_t draw = 0;
@@ -26,7 +25,7 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
       "eval",
       "The paper's evaluation (E1 minimal clothing, E2 dressed static scans, E3 noisy squat, "
       "E4 dressed motion) and the error budget (the truth in place of one step at a time): both "
-      "methods, metrics.json, CSV tables, SVG/PNG plots");
+      "methods, metrics.json, CSV tables, SVG plots with their data as CSV");
   cmd->add_option("experiment", a->experiment, "E1, E2, E3, E4 or budget")->required();
   cmd->add_option("--out,-o", a->out, "Output folder")->required();
   cmd->add_flag("--quick", a->quick,
@@ -60,7 +59,6 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
                   "E1's split keep theirs")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
-  cmd->add_option("--gnuplot", a->gnuplot, "The gnuplot program")->capture_default_str();
   cmd->add_option("--assets", a->assets, "MakeHuman assets folder (default: search)");
   cmd->footer(
       "Sizes (full / --quick): training database 114 subjects x 4 postures / 8 x 2; E1 fits\n"
@@ -86,7 +84,6 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
     for (std::uint64_t* seed :
          {&o.seeds.e2, &o.seeds.e3, &o.seeds.e4, &o.seeds.noise, &o.seeds.budget})
       *seed += 100000 * a->draw;
-    o.plot.gnuplot = a->gnuplot;
     std::unique_ptr<Progress> bar;
     std::string stage;
     o.progress = [&](const std::string& s, int done, int total) {

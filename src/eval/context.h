@@ -226,8 +226,6 @@ class Context {
         {"seeds", seeds_json(o.seeds)},
         {"inside_tolerance_m", o.inside_tolerance},
         {"model_cache", o.model_cache.string()},
-        {"gnuplot", o.plot.gnuplot},
-        {"png_terminal", o.plot.png_terminal},
         {"fit",
          {{"ours",
            {{"label_centre", to_string(fit_ours.label_centre)},
@@ -386,8 +384,8 @@ class Context {
     add_file(out / name);
   }
   void plot(const Plot& p, const std::string& name) {
-    const PlotFiles f = write_plot(p, out, name, options.plot);
-    for (const fs::path& x : {f.svg, f.png, f.script, f.data}) add_file(x);
+    const PlotFiles f = write_plot(p, out, name);
+    for (const fs::path& x : {f.svg, f.data}) add_file(x);
   }
   void add_file(const fs::path& f) {
     result.files.push_back(f);

@@ -179,7 +179,7 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
     p.title = std::string("E3 squat, ") + kMethodTitle[m] + ": distance to the uncorrupted scan";
     p.xlabel = "frame";
     p.ylabel = "distance, mean ± sd (mm)";
-    p.legend_position = "below";
+    p.legend = LegendPosition::kBelow;
     p.xtics = N > 15 ? 5 : 1;
     p.xmin = 0.5;
     p.xmax = N + 0.5;
@@ -314,7 +314,7 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
     p.xlabel = "frame";
     p.ylabel = ylabel;
     p.points = true;
-    p.legend_position = "below";
+    p.legend = LegendPosition::kBelow;
     p.xtics = N > 15 ? 5 : 1;
     for (int m : {kOurs, kSscape})
       for (int mi = 0; mi < 3; ++mi) {
@@ -340,7 +340,7 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
   b.xlabel = "measurement";
   b.ylabel = "error (mm)";
   b.categories = {"height", "waist", "chest", "hip"};
-  b.legend_position = "below";
+  b.legend = LegendPosition::kBelow;
   for (int m : {kOurs, kSscape}) {
     PlotSeries s;
     s.title = kMethodTitle[m];

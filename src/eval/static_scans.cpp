@@ -281,7 +281,7 @@ EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options) {
   b.xlabel = "measurement";
   b.ylabel = "error (mm)";
   b.categories = {"height", "waist", "chest"};
-  b.legend_position = "below";
+  b.legend = LegendPosition::kBelow;
   for (int m : {kOurs, kSscape})
     for (int mode : {0, 1}) {
       PlotSeries s;
@@ -300,7 +300,7 @@ EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options) {
   k.xlabel = "postures fitted jointly";
   k.ylabel = "absolute error (mm)";
   k.points = true;
-  k.legend_position = "below";
+  k.legend = LegendPosition::kBelow;
   k.xtics = 1;
   k.xmin = 0.5;
   k.xmax = K + 0.5;

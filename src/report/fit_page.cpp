@@ -1,7 +1,7 @@
 // The fit folder's page of `bodyshape report`: measurements, per-frame distances as a chart,
 // renders of the bodies over their scans.
+#include <algorithm>
 #include <cmath>
-#include <limits>
 #include <optional>
 #include <sstream>
 #include <system_error>
@@ -10,6 +10,7 @@
 #include "bodyshape/fit/scan_input.h"
 #include "bodyshape/io/folder_path.h"
 #include "bodyshape/io/mesh_io.h"
+#include "bodyshape/io/plot.h"
 #include "bodyshape/render/render.h"
 #include "page.h"
 
@@ -22,82 +23,6 @@ int stbi_write_png_to_func(void (*func)(void*, void*, int), void* context, int w
 namespace bodyshape::report_detail {
 
 namespace {
-
-// A tick step of 1, 2 or 5 × 10^k giving about `n` intervals over [0, hi].
-double nice_step(double hi, int n) {
-  const double raw = hi / n;
-  const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  for (const double m : {1.0, 2.0, 5.0})
-    if (m * p >= raw) return m * p;
-  return 10 * p;
-}
-
-struct Series {
-  std::string name, color;
-  std::vector<std::pair<double, double>> points;  // (x, y)
-};
-
-// A small line chart as SVG (axes with ticks and labels, a legend, a title): the fit page's
-// distance per frame. The y axis starts at 0.
-std::string line_chart_svg(const std::string& title, const std::string& xlabel,
-                           const std::string& ylabel, const std::vector<Series>& series) {
-  const double W = 640, H = 360, L = 64, R = 16, T = 36, B = 48;
-  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymax = 0;
-  for (const auto& s : series)
-    for (const auto& [x, y] : s.points) {
-      xmin = std::min(xmin, x);
-      xmax = std::max(xmax, x);
-      ymax = std::max(ymax, y);
-    }
-  if (!(xmax > xmin)) {
-    xmin -= 0.5;
-    xmax += 0.5;
-  }
-  if (!(ymax > 0)) ymax = 1;
-  const double ystep = nice_step(ymax, 5);
-  const double ytop = std::ceil(ymax / ystep) * ystep;
-  auto px = [&](double x) { return L + (x - xmin) / (xmax - xmin) * (W - L - R); };
-  auto py = [&](double y) { return H - B - y / ytop * (H - T - B); };
-  std::ostringstream o;
-  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H
-    << "\" viewBox=\"0 0 " << W << " " << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
-    << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    << "<text x=\"" << W / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">"
-    << escape(title) << "</text>\n";
-  for (int i = 0; i * ystep <= ytop * (1 + 1e-9); ++i) {
-    const double y = i * ystep;
-    o << "<line x1=\"" << L << "\" x2=\"" << W - R << "\" y1=\"" << py(y) << "\" y2=\"" << py(y)
-      << "\" stroke=\"#ddd\"/><text x=\"" << L - 6 << "\" y=\"" << py(y) + 4
-      << "\" text-anchor=\"end\">" << number_text(y) << "</text>\n";
-  }
-  const double xstep = std::max(1.0, nice_step(xmax - xmin, 8));
-  for (double x = std::ceil(xmin / xstep) * xstep; x <= xmax + 1e-9; x += xstep) {
-    o << "<line x1=\"" << px(x) << "\" x2=\"" << px(x) << "\" y1=\"" << H - B << "\" y2=\""
-      << H - B + 5 << "\" stroke=\"black\"/><text x=\"" << px(x) << "\" y=\"" << H - B + 18
-      << "\" text-anchor=\"middle\">" << number_text(x) << "</text>\n";
-  }
-  o << "<polyline points=\"" << L << "," << T << " " << L << "," << H - B << " " << W - R << ","
-    << H - B << "\" fill=\"none\" stroke=\"black\"/>\n"
-    << "<text x=\"" << (L + W - R) / 2 << "\" y=\"" << H - 10 << "\" text-anchor=\"middle\">"
-    << escape(xlabel) << "</text>\n"
-    << "<text transform=\"translate(16," << (T + H - B) / 2
-    << ") rotate(-90)\" text-anchor=\"middle\">" << escape(ylabel) << "</text>\n";
-  for (size_t k = 0; k < series.size(); ++k) {
-    const Series& s = series[k];
-    o << "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" << s.color << "\" points=\"";
-    for (const auto& [x, y] : s.points) o << px(x) << "," << py(y) << " ";
-    o << "\"/>\n";
-    for (const auto& [x, y] : s.points)
-      o << "<circle r=\"3\" fill=\"" << s.color << "\" cx=\"" << px(x) << "\" cy=\"" << py(y)
-        << "\"/>\n";
-    const double ly = T + 8 + 18 * double(k);
-    o << "<line x1=\"" << L + 12 << "\" x2=\"" << L + 36 << "\" y1=\"" << ly << "\" y2=\"" << ly
-      << "\" stroke-width=\"2\" stroke=\"" << s.color << "\"/><text x=\"" << L + 42 << "\" y=\""
-      << ly + 4 << "\">" << escape(s.name) << "</text>\n";
-  }
-  o << "</svg>\n";
-  return o.str();
-}
 
 std::string png_bytes(const Image& img) {
   std::string out;
@@ -321,17 +246,36 @@ std::string fit_page(const ReportOptions& o, const ojson& res, ReportResult& r) 
       }
       rows.push_back(std::move(row));
     }
-    if (n_ok >= 2) {
-      // Distance per frame: how the fit holds over the sequence (drift shows as a trend).
-      Series mean{"mean", "#1f77b4", {}}, p95{"95th percentile", "#d62728", {}};
-      for (const auto& f : frames) {
-        if (str(f, "status") != "ok") continue;
-        const double x = f["index"].get<double>();
-        mean.points.push_back({x, num(f, "mean_distance") * 1000});
-        p95.points.push_back({x, num(f, "p95_distance") * 1000});
-      }
-      const std::string svg = line_chart_svg("Distance of the estimated body to the scan", "frame",
-                                             "distance (mm)", {mean, p95});
+    // Distance per frame: how the fit holds over the sequence (drift shows as a trend).
+    Plot chart;
+    chart.title = "Distance of the estimated body to the scan";
+    chart.xlabel = "frame";
+    chart.ylabel = "distance (mm)";
+    chart.points = true;
+    chart.legend = LegendPosition::kBelow;
+    chart.width = 640;
+    chart.height = 380;
+    chart.series = {{"mean", {}, {}, {}}, {"95th percentile", {}, {}, {}}};
+    double top = 0;
+    for (const auto& f : frames) {
+      if (str(f, "status") != "ok") continue;
+      const double x = f["index"].get<double>(), mean = num(f, "mean_distance") * 1000,
+                   p95 = num(f, "p95_distance") * 1000;
+      if (!std::isfinite(x) || !std::isfinite(mean) || !std::isfinite(p95)) continue;
+      chart.series[0].x.push_back(x);
+      chart.series[0].y.push_back(mean);
+      chart.series[1].x.push_back(x);
+      chart.series[1].y.push_back(p95);
+      top = std::max({top, mean, p95});
+    }
+    if (chart.series[0].x.size() >= 2) {
+      // The distance axis from 0 up to the first nice tick above the data; whole frames on x.
+      const double ystep = top > 0 ? nice_ticks(0, top, 5)[1] : 1.0;
+      chart.ymax = std::max(ystep, std::ceil(top / ystep) * ystep);
+      const auto [x0, x1] = std::minmax_element(chart.series[0].x.begin(), chart.series[0].x.end());
+      const std::vector<double> xt = nice_ticks(*x0, *x1, 8);
+      chart.xtics = xt.size() > 1 ? std::max(1.0, xt[1] - xt[0]) : 1.0;
+      const std::string svg = plot_svg(chart);
       p.figure(data_uri("image/svg+xml", svg), "distance per frame",
                "Distance from every vertex of the estimated body to its nearest scan vertex, per "
                "frame that succeeded.",

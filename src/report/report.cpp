@@ -96,6 +96,20 @@ std::string eval_page(const ReportOptions& o, const fs::path& out, ReportResult&
     }
   }
 
+  // A plot's data (NAME.plot.csv beside NAME.svg, io/plot.h) is named in its caption rather
+  // than shown as a table: the figure shows it.
+  const std::string data_suffix = ".plot.csv";
+  std::vector<fs::path> plot_data;
+  std::erase_if(csvs, [&](const fs::path& f) {
+    const std::string n = f.filename().string();
+    if (!n.ends_with(data_suffix)) return false;
+    const fs::path stem = f.parent_path() / n.substr(0, n.size() - data_suffix.size());
+    const bool is_plot =
+        std::any_of(plots.begin(), plots.end(), [&](const auto& s) { return s.first == stem; });
+    if (is_plot) plot_data.push_back(f);
+    return is_plot;
+  });
+
   p.paragraph("Folder: " + folder_path(o.dir).string() + " — " + std::to_string(plots.size()) +
                   " plots, " + std::to_string(csvs.size()) + " tables.",
               "note");
@@ -106,6 +120,10 @@ std::string eval_page(const ReportOptions& o, const fs::path& out, ReportResult&
       const auto& [svg, png] = pair;
       std::string caption = svg.empty() ? png.string() : svg.string();
       if (!svg.empty() && !png.empty()) caption += " (also as " + png.string() + ")";
+      fs::path data = stem;
+      data += data_suffix;
+      if (std::find(plot_data.begin(), plot_data.end(), data) != plot_data.end())
+        caption += "; data: " + data.string();
       if (!svg.empty()) {
         p.figure(svg_uri(o.dir / svg), stem.string(), caption, "plot svg");
       } else {

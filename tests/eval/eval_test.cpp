@@ -1,12 +1,11 @@
 // The evaluation protocols in their --quick form: whatever the numbers, the metrics must be
 // complete for both methods, the tables and plots written and valid; on E1 our method must beat
 // S-SCAPE (the paper's result, §6.1); the error budget's truth substitutions must not make the
-// error larger. And the plot writer on known series.
+// error larger. The plot writer itself is tested in tests/io/plot_test.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -14,7 +13,6 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/eval/eval.h"
-#include "bodyshape/eval/plot.h"
 #include "bodyshape/io/atomic_file.h"
 #include "fit/model_fixtures.h"
 #include "test_util.h"
@@ -42,20 +40,6 @@ EvalOptions quick_options(const fs::path& out) {
   o.quick = true;
   o.model_cache = eval_model_cache();
   return o;
-}
-
-std::string head(const fs::path& f, size_t n) {
-  std::ifstream in(f, std::ios::binary);
-  std::string s(n, '\0');
-  in.read(s.data(), std::streamsize(n));
-  s.resize(size_t(in.gcount()));
-  return s;
-}
-
-void expect_png(const fs::path& f) {
-  ASSERT_TRUE(fs::exists(f)) << f;
-  EXPECT_EQ(head(f, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << f;
-  EXPECT_GT(fs::file_size(f), 1000u) << f;
 }
 
 void expect_svg(const fs::path& f, const std::string& title = {}) {
@@ -106,10 +90,9 @@ json expect_complete(const EvalResult& r, const fs::path& dir, Experiment e,
   }
   for (const std::string& p : plots) {
     expect_svg(dir / (p + ".svg"));
-    expect_png(dir / (p + ".png"));
-    EXPECT_TRUE(fs::exists(dir / (p + ".gp"))) << p;
-    EXPECT_TRUE(fs::exists(dir / (p + ".dat"))) << p;
+    EXPECT_TRUE(fs::exists(dir / (p + ".plot.csv"))) << p;
     EXPECT_TRUE(listed.count(p + ".svg")) << p;
+    EXPECT_TRUE(listed.count(p + ".plot.csv")) << p;
   }
   // No temporary left behind by the atomic writers.
   for (const auto& entry : fs::directory_iterator(dir))
@@ -258,103 +241,6 @@ TEST(EvalStats, SampleStatsAndDriftOnKnownValues) {
   EXPECT_DOUBLE_EQ(d[0], 2);
   EXPECT_DOUBLE_EQ(d[1], 3);
   EXPECT_EQ(drift_pairs({1, std::nan(""), 7, 2, 4}).size(), 1u);  // (2,4) skipped
-}
-
-Plot known_plot() {
-  Plot p;
-  p.title = "Known title";
-  p.xlabel = "x (mm)";
-  p.ylabel = "y (%)";
-  PlotSeries a{"series_alpha", {0, 1, 2}, {0, 50, 100}, {}};
-  PlotSeries b{"series \"beta\"", {0, 1, 2}, {10, 20, 30}, {1, 2, 3}};
-  p.series = {a, b};
-  return p;
-}
-
-TEST(EvalPlot, KnownSeriesGiveSvgAndPngWithTitleAndLegend) {
-  const TempDir tmp;
-  const PlotFiles f = write_plot(known_plot(), tmp.path(), "known");
-  expect_svg(f.svg, "Known title");
-  const std::string svg = read_text_file(f.svg);
-  EXPECT_NE(svg.find("series_alpha"), std::string::npos);  // noenhanced: the underscore stays
-  EXPECT_NE(svg.find("x (mm)"), std::string::npos);
-  expect_png(f.png);
-  // The data file holds both series (the second with its errors) as gnuplot blocks.
-  const std::string dat = read_text_file(f.data);
-  EXPECT_NE(dat.find("2 100\n"), std::string::npos);
-  EXPECT_NE(dat.find("2 30 3\n"), std::string::npos);
-  // The script beside it redraws the same pictures.
-  fs::remove(f.svg);
-  ASSERT_EQ(std::system(("cd '" + tmp.path().string() + "' && gnuplot known.gp").c_str()), 0);
-  expect_svg(f.svg, "Known title");
-  for (const auto& e : fs::directory_iterator(tmp.path()))
-    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
-}
-
-// Titles reach the gnuplot script as strings: a backquote there would run a command (gnuplot
-// substitutes `...` inside double quotes), a quote would end the string.
-TEST(EvalPlot, TitlesAreDrawnLiterallyAndRunNoCommand) {
-  const TempDir tmp;
-  const fs::path marker = tmp.path() / "ran";
-  Plot p = known_plot();
-  p.title = "it's `touch " + marker.string() + "` \"q\" \\ $(x)";
-  p.series[0].title = "a'b`touch " + marker.string() + "`";
-  const PlotFiles f = write_plot(p, tmp.path(), "literal");
-  EXPECT_FALSE(fs::exists(marker)) << "a backquote in a title ran a command";
-  const std::string svg = read_text_file(f.svg);
-  EXPECT_NE(svg.find("`touch"), std::string::npos) << svg.substr(0, 2000);
-  ASSERT_EQ(std::system(("cd '" + tmp.path().string() + "' && gnuplot literal.gp").c_str()), 0);
-  EXPECT_FALSE(fs::exists(marker));
-}
-
-TEST(EvalPlot, BarChartWithErrorBars) {
-  const TempDir tmp;
-  Plot p;
-  p.title = "Bars";
-  p.xlabel = "measurement";
-  p.ylabel = "error (mm)";
-  p.categories = {"height", "waist"};
-  p.series = {{"one", {}, {1, -2}, {0.5, 0.5}}, {"two", {}, {3, 4}, {1, 1}}};
-  const PlotFiles f = write_plot(p, tmp.path(), "bars");
-  expect_svg(f.svg, "height");
-  expect_png(f.png);
-  EXPECT_NE(read_text_file(f.data).find("\"waist\" -2 0.5 4 1"), std::string::npos);
-}
-
-TEST(EvalPlot, MissingGnuplotIsAClearErrorNamingThePlot) {
-  const TempDir tmp;
-  PlotOptions o;
-  o.gnuplot = (tmp / "no-such-gnuplot").string();
-  try {
-    write_plot(known_plot(), tmp.path(), "lost", o);
-    FAIL() << "no error";
-  } catch (const IOError& e) {
-    const std::string w = e.what();
-    EXPECT_NE(w.find("lost"), std::string::npos) << w;
-    EXPECT_NE(w.find("gnuplot-nox"), std::string::npos) << w;
-  }
-  // Nothing half-written: no picture, no temporary folder.
-  EXPECT_TRUE(fs::is_empty(tmp.path()));
-}
-
-TEST(EvalPlot, FailingGnuplotReportsItsErrorAndLeavesNoPicture) {
-  const TempDir tmp;
-  PlotOptions o;
-  o.png_terminal = "no_such_terminal";  // the SVG is drawn, then gnuplot fails
-  EXPECT_THROW(write_plot(known_plot(), tmp.path(), "broken", o), IOError);
-  EXPECT_TRUE(fs::is_empty(tmp.path()));
-}
-
-TEST(EvalPlot, BadPlotsAreInvalidInput) {
-  const TempDir tmp;
-  Plot p = known_plot();
-  p.series[0].y.pop_back();
-  EXPECT_THROW(write_plot(p, tmp.path(), "bad"), InvalidInput);
-  Plot q = known_plot();
-  q.series[1].y[0] = std::nan("");
-  EXPECT_THROW(write_plot(q, tmp.path(), "bad"), InvalidInput);
-  EXPECT_THROW(write_plot(Plot{}, tmp.path(), "empty"), InvalidInput);
-  EXPECT_THROW(write_plot(known_plot(), tmp.path(), "../escape"), InvalidInput);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "bodyshape/fit/fit_io.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "bodyshape/io/plot.h"
 #include "bodyshape/mesh/primitives.h"
 #include "bodyshape/render/render.h"
 #include "test_util.h"
@@ -188,6 +189,41 @@ TEST(ReportEval, SelfContainedPageWithEveryTableAndPlot) {
   EXPECT_NE(html.find("<td>row59</td>"), std::string::npos);
   EXPECT_EQ(html.find("<td>row60</td>"), std::string::npos);
   EXPECT_NE(html.find("Showing the first 60 of 500 rows"), std::string::npos);
+}
+
+// Plots as `bodyshape eval` writes them (io/plot.h): NAME.svg only, with NAME.plot.csv beside
+// it, and a table of the same stem (NAME.csv).
+TEST(ReportEval, SvgOnlyPlotsWithTheirDataNamedInTheCaption) {
+  TempDir tmp;
+  const fs::path dir = tmp / "e4";
+  fs::create_directories(dir);
+  write_text_atomic(dir / "metrics.json", R"({"experiment": "E4"})");
+  Plot line;
+  line.title = "per frame";
+  line.series = {{"ours", {1, 2, 3}, {4, 5, 6}, {}}};
+  Plot bars;
+  bars.title = "measurements";
+  bars.categories = {"height", "waist"};
+  bars.series = {{"ours", {}, {1, -1}, {0.5, 0.5}}};
+  write_plot(line, dir, "e4_truth_error");
+  write_plot(bars, dir, "e4_measurements");
+  write_text_atomic(dir / "e4_measurements.csv", "motion,height_mm\nwalk,3.5\n");
+  ReportOptions o;
+  o.dir = dir;
+  const ReportResult r = write_report(o);
+  EXPECT_EQ(r.plots, 2);
+  const std::string html = read_text_file(r.out);
+  expect_self_contained(html);
+  const auto svgs = embedded(html, "image/svg+xml");
+  ASSERT_EQ(svgs.size(), 2u);
+  EXPECT_EQ(svgs[0], read_text_file(dir / "e4_measurements.svg"));  // in file order
+  EXPECT_EQ(svgs[1], read_text_file(dir / "e4_truth_error.svg"));
+  EXPECT_TRUE(embedded(html, "image/png").empty());
+  EXPECT_NE(html.find("data: e4_truth_error.plot.csv"), std::string::npos);
+  EXPECT_NE(html.find("data: e4_measurements.plot.csv"), std::string::npos);
+  EXPECT_NE(html.find("<h3>e4_measurements.csv</h3>"), std::string::npos);
+  EXPECT_EQ(html.find("<h3>e4_measurements.plot.csv</h3>"), std::string::npos);
+  EXPECT_EQ(html.find("<h3>e4_truth_error.plot.csv</h3>"), std::string::npos);
 }
 
 TEST(ReportEval, OutOptionAndPlotsInSubfolders) {
@@ -465,7 +501,7 @@ TEST(ReportFit, SummaryTablesAndRendersWithTheScanOverlaid) {
   const auto charts = embedded(html, "image/svg+xml");
   ASSERT_EQ(charts.size(), 1u);
   EXPECT_NE(charts[0].find("Distance of the estimated body to the scan"), std::string::npos);
-  EXPECT_EQ(count(charts[0], "<circle"), 4u);
+  EXPECT_EQ(count(charts[0], "<circle class=\"point\""), 4u);  // 2 frames × (mean, p95)
   EXPECT_NE(charts[0].find(">15</text>"), std::string::npos);
   EXPECT_EQ(charts[0].find(">20</text>"), std::string::npos);
 

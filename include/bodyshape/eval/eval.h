@@ -2,7 +2,7 @@
 // experiment, each generating its own data from fixed seeds, training both methods (ours,
 // paper §4, and the S-SCAPE baseline, DESIGN §7) on the same training database, fitting both to
 // the same inputs with the same landmarks, and writing DIR/metrics.json, CSV tables and plots
-// (SVG + PNG with their gnuplot scripts, eval/plot.h).
+// (SVG pictures with their data as CSV, io/plot.h).
 //
 //   E1 minimal clothing: a training database split in halves; both methods trained on the first
 //      half, fitted to every mesh of the second half (the bare registered body, standard and
@@ -31,8 +31,8 @@
 #include <string>
 #include <vector>
 
-#include "bodyshape/eval/plot.h"
 #include "bodyshape/fit/pipeline.h"
+#include "bodyshape/io/plot.h"
 #include "bodyshape/sscape/pipeline.h"
 
 namespace bodyshape {
@@ -89,7 +89,6 @@ struct EvalOptions {
   /// Tolerance of "inside the scan" (E4): a body vertex counts as inside if its signed distance
   /// to the scan is at most this (metres).
   double inside_tolerance = 0.005;
-  PlotOptions plot;
   /// Called as stages progress: (stage, done, total), from the calling thread.
   std::function<void(const std::string& stage, int done, int total)> progress;
 };
@@ -113,7 +112,7 @@ struct EvalResult {
 void apply_quick_caps(FitOptions& ours, SscapeScansOptions& sscape);
 
 /// The four experiments. Each writes into options.out and returns what it wrote. InvalidInput
-/// for bad options; IOError for unwritable outputs or a failing gnuplot (eval/plot.h).
+/// for bad options; IOError for unwritable outputs.
 EvalResult run_e1(const BodyFactory& factory, const EvalOptions& options);
 EvalResult run_e2(const BodyFactory& factory, const EvalOptions& options);
 EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options);

@@ -74,8 +74,9 @@ ReportKind detect_report_kind(const std::filesystem::path& dir);
 /// the folder's name; metrics.json becomes tables (scalars as key/value rows, nested objects as
 /// sub-sections, objects of flat objects and arrays of flat objects as row × column tables,
 /// long numeric arrays summarised); every *.csv of the folder and of its direct sub-folders an
-/// HTML table; every plot stem (*.svg and/or *.png of the same name) one figure, the SVG if
-/// present, else the PNG.
+/// HTML table, except a plot's data (NAME.plot.csv beside the plot NAME, io/plot.h), which its
+/// figure's caption names; every plot stem (*.svg and/or *.png of the same name) one figure, the
+/// SVG if present, else the PNG.
 ///
 /// Fit folder: run summary, measurements, per-frame table (status, landmarks, distance to the
 /// scan mean and p95, seconds per stage), total time per stage, and renders (render_meshes) of
