@@ -157,6 +157,7 @@ FitOptions FitOptions::paper() {
   o.scan_smoothing_iterations = 0;
   o.restriction.bound = 9;
   o.subject_skeleton = false;
+  o.inside_scan.weight = 0;
   return o;
 }
 
@@ -195,6 +196,9 @@ void FitOptions::validate() const {
   check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
   check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
         "scan smoothing must be 0 to 100 Taubin pairs");
+  check(std::isfinite(inside_scan.weight) && inside_scan.weight >= 0 && inside_scan.weight <= 1e6 &&
+            inside_scan.max_distance > 0 && inside_scan.rounds >= 1,
+        "the scan term of step 4 needs a weight in [0, 1e6], a positive distance and rounds");
 }
 
 void distance_to_scan(const Vertices& V, const ScanIndex& scan, double& mean, double& p95) {
@@ -411,10 +415,16 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
       const Eigen::RowVector3d c = f.body.colwise().mean();
       f.body = ((f.body.rowwise() - c) * (frame_target[k] / r.scale)).rowwise() + c;
     }
+    // Kept inside its scan as steps 1–3 see it (filtered; fit/inside_scan.h, DESIGN §5).
+    const Mesh& scan = scans[static_cast<size_t>(est.frames[k])];
+    if (options_.inside_scan.weight > 0) {
+      const Mesh filtered = filter(scan);
+      f.body = keep_inside_scan(f.body, topo_, ScanIndex(filtered.V.rows() ? filtered : scan),
+                                options_.inside_scan);
+    }
     f.restriction_summary = r.frames[k].message;
     f.seconds.restriction = per_frame;
-    const ScanIndex tree(scans[static_cast<size_t>(est.frames[k])]);
-    distance_to_scan(f.body, tree, f.mean_distance, f.p95_distance);
+    distance_to_scan(f.body, ScanIndex(scan), f.mean_distance, f.p95_distance);
   }
 
   // The body in the standard posture (DESIGN §5). Its point of the space is the projection of

@@ -1,9 +1,11 @@
 #include "bodyshape/fit/quality.h"
 
 #include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/fit/inside_scan.h"
 #include "bodyshape/fit/unpose.h"
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/skeleton/skinning.h"
@@ -106,16 +108,9 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
     if (f.landmarks_given && landmarks_mirrored(f.landmarks, scan))
       q.mirrored_frames.push_back(f.index);
     if (!f.ok || f.body.rows() == 0) continue;
-    // Share of the body outside the scan, along the scan's outer normals.
-    std::vector<int> nn;
-    std::vector<double> d2;
-    scan.nearest(f.body, nn, d2);
-    int outside = 0;
-    for (Eigen::Index i = 0; i < f.body.rows(); ++i) {
-      const auto j = static_cast<Eigen::Index>(nn[static_cast<size_t>(i)]);
-      if (scan.N().row(j).dot(f.body.row(i) - scan.V().row(j)) > th.outside_distance) ++outside;
-    }
-    const double share = static_cast<double>(outside) / static_cast<double>(f.body.rows());
+    // Share of the body outside the scan, along the scan's outer normals, however far.
+    const double share =
+        share_outside(f.body, scan, th.outside_distance, std::numeric_limits<double>::infinity());
     if (share > q.outside_share) {
       q.outside_share = share;
       q.outside_frame = f.index;

@@ -131,6 +131,9 @@ struct DressedFits {
   Measurements truth;  ///< of the true standard-posture body, in the model's topology
   Measurements joint;  ///< the 5-scan joint estimate
   std::vector<Measurements> single, joint4;
+  /// Largest share of a frame body's vertices more than 5 mm outside its scan, with step 4's scan
+  /// term and without it (InsideScanOptions::weight 0).
+  double outside = 0, outside_without_term = 0;
 };
 
 // Measurement q of m: 0 height, 1 chest, 2 waist.
@@ -199,6 +202,19 @@ const DressedFits& dressed_fits() {
                 << ", of T_i un-skinned " << e.scale << " m; seconds: posture " << f.seconds.posture
                 << ", shape " << f.seconds.shape << "\n";
     }
+    FitOptions fw = fo;
+    fw.inside_scan.weight = 0;
+    std::vector<FrameFit> without = run.frames;
+    Fitter(model, fw).restrict(without, scans);
+    for (size_t i = 0; i < scans.size(); ++i) {
+      const ScanIndex scan(scans[i]);
+      d.outside = std::max(d.outside, share_outside(run.frames[i].body, scan, 0.005, 0.05));
+      d.outside_without_term =
+          std::max(d.outside_without_term, share_outside(without[i].body, scan, 0.005, 0.05));
+    }
+    std::cout << "[ measured ] largest share of a frame body more than 5 mm outside its scan: "
+              << d.outside * 100
+              << " % (without the scan term of step 4: " << d.outside_without_term * 100 << " %)\n";
     FitOptions fz = fo;
     fz.scale_source = ScaleSource::kShapeSpace;
     std::vector<FrameFit> all = run.frames;
@@ -243,6 +259,14 @@ TEST(FitAccuracy, DressedFivePosturesJointFitSpreadsLessThanSingleScans) {
     for (double x : s) mean_single += x / static_cast<double>(s.size());
     EXPECT_LT(std::abs(measurement(d.joint, q) - mean_single), ss.sd) << kMeasurementNames[q];
   }
+}
+
+// Clothes only make a person larger: step 4's scan term keeps the restricted frame bodies inside
+// their scans, which without it they leave by up to centimetres (fit/inside_scan.h).
+TEST(FitAccuracy, DressedFivePosturesFrameBodiesStayInsideTheScans) {
+  const DressedFits& d = dressed_fits();
+  EXPECT_LT(d.outside, 0.02);
+  EXPECT_GT(d.outside_without_term, 2 * d.outside);
 }
 
 // Check 2's "height within 2 cm of the truth". s (average geodesic distance) is not posture

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "bodyshape/fit/inside_scan.h"
 #include "bodyshape/fit/posture_fit.h"
 #include "bodyshape/fit/scan_index.h"
 #include "bodyshape/fit/scan_input.h"
@@ -113,11 +114,14 @@ struct FitOptions {
   /// scan (the paper). Scanner noise reaches every step (landmark snapping, nearest neighbours,
   /// normals); the cost on clean scans is small (docs/RESULTS.md, "Scan noise").
   int scan_smoothing_iterations = 5;
+  /// Step 4's scan term: the restricted bodies kept inside the scans (fit/inside_scan.h,
+  /// DESIGN §5); weight 0 = the paper.
+  InsideScanOptions inside_scan;
 
   /// The paper's algorithm (§5) for comparison: its landmark potentials (node and edge weight
   /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_nn
   /// with every pair weighing 1, E_shape with one global neighbourhood radius, E_human without
-  /// the anchor, s from z.
+  /// the anchor, s from z, no scan term in step 4.
   static FitOptions paper();
   /// "default" or "paper"; InvalidInput naming both otherwise.
   static FitOptions preset(const std::string& name);

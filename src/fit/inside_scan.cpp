@@ -1,0 +1,92 @@
+#include "bodyshape/fit/inside_scan.h"
+
+#include <Eigen/SparseCholesky>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "bodyshape/core/error.h"
+#include "bodyshape/mesh/topology.h"
+
+namespace bodyshape {
+
+namespace {
+
+// Signed distance of p outside the scan along the outer normal of scan vertex k.
+double outside(const ScanIndex& scan, Eigen::Index k, const Eigen::RowVector3d& p) {
+  return scan.N().row(k).dot(p - scan.V().row(k));
+}
+
+}  // namespace
+
+double share_outside(const Vertices& V, const ScanIndex& scan, double distance,
+                     double max_distance) {
+  if (V.rows() == 0) return 0;
+  std::vector<int> nn;
+  std::vector<double> d2;
+  scan.nearest(V, nn, d2);
+  int count = 0;
+  for (Eigen::Index j = 0; j < V.rows(); ++j)
+    if (d2[static_cast<size_t>(j)] <= max_distance * max_distance &&
+        outside(scan, nn[static_cast<size_t>(j)], V.row(j)) > distance)
+      ++count;
+  return static_cast<double>(count) / static_cast<double>(V.rows());
+}
+
+Vertices keep_inside_scan(const Vertices& start, const LaplaceTopology& topo, const ScanIndex& scan,
+                          const InsideScanOptions& o) {
+  if (!(o.weight >= 0) || !std::isfinite(o.weight) || !(o.max_distance > 0) || o.rounds < 1)
+    throw InvalidInput(
+        "keep_inside_scan: options out of range (weight >= 0, max_distance > 0, rounds >= 1)");
+  const Eigen::Index n = start.rows();
+  if (topo.num_vertices() != n)
+    throw InvalidInput("keep_inside_scan: " + std::to_string(n) + " vertices for a topology of " +
+                       std::to_string(topo.num_vertices()));
+  if (o.weight == 0) return start;
+  // ‖L d‖² on each coordinate: the bi-Laplacian LᵀL; the hinge couples only a vertex's own
+  // coordinates, so the normal equations are LᵀL per coordinate plus a 3×3 block per vertex.
+  const Eigen::SparseMatrix<double> L = combinatorial_laplacian(topo);
+  const Eigen::SparseMatrix<double> LtL = Eigen::SparseMatrix<double>(L.transpose()) * L;
+  Vertices V = start;
+  for (int round = 0; round < o.rounds; ++round) {
+    std::vector<int> nn;
+    std::vector<double> d2;
+    scan.nearest(V, nn, d2);
+    const Normals N = vertex_normals(V, topo.faces());
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(static_cast<size_t>(3 * LtL.nonZeros() + 12 * n));
+    for (int k = 0; k < LtL.outerSize(); ++k)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(LtL, k); it; ++it)
+        for (int c = 0; c < 3; ++c)
+          t.emplace_back(3 * int(it.row()) + c, 3 * int(it.col()) + c, it.value());
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(3 * n);
+    int active = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      // A tiny multiple of the identity fixes the translation where no pair constrains it.
+      for (int c = 0; c < 3; ++c) t.emplace_back(3 * int(j) + c, 3 * int(j) + c, 1e-9);
+      const auto k = static_cast<Eigen::Index>(nn[static_cast<size_t>(j)]);
+      if (d2[static_cast<size_t>(j)] > o.max_distance * o.max_distance) continue;
+      if (N.row(j).dot(scan.N().row(k)) <= 0) continue;  // the vertex faces another surface
+      const double s = outside(scan, k, V.row(j));
+      if (s <= 0) continue;  // inside: clothes may lie between the body and the scan
+      // ω (nᵀd + s)²: block ω n nᵀ, right side −ω s n.
+      const Eigen::Vector3d nrm = scan.N().row(k).transpose();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          t.emplace_back(3 * int(j) + r, 3 * int(j) + c, o.weight * nrm[r] * nrm[c]);
+      rhs.segment<3>(3 * j) -= o.weight * s * nrm;
+      ++active;
+    }
+    if (active == 0) break;
+    Eigen::SparseMatrix<double> A(3 * n, 3 * n);
+    A.setFromTriplets(t.begin(), t.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+    if (solver.info() != Eigen::Success)
+      throw InvalidInput("keep_inside_scan: the normal equations could not be factorised");
+    const Eigen::VectorXd d = solver.solve(rhs);
+    for (Eigen::Index j = 0; j < n; ++j) V.row(j) += d.segment<3>(3 * j).transpose();
+  }
+  return V;
+}
+
+}  // namespace bodyshape
