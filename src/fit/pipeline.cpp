@@ -417,13 +417,14 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
     }
     // Kept inside its scan as steps 1–3 see it (filtered; fit/inside_scan.h, DESIGN §5).
     const Mesh& scan = scans[static_cast<size_t>(est.frames[k])];
+    const auto t_inside = Clock::now();
     if (options_.inside_scan.weight > 0) {
       const Mesh filtered = filter(scan);
       f.body = keep_inside_scan(f.body, topo_, ScanIndex(filtered.V.rows() ? filtered : scan),
                                 options_.inside_scan);
     }
     f.restriction_summary = r.frames[k].message;
-    f.seconds.restriction = per_frame;
+    f.seconds.restriction = per_frame + seconds_since(t_inside);
     distance_to_scan(f.body, ScanIndex(scan), f.mean_distance, f.p95_distance);
   }
 

@@ -23,8 +23,8 @@ struct InsideScanOptions {
   /// outside the scan against the squared Laplace offsets of the displacement.
   double weight = 1;
   /// Pairs farther apart than this (metres, > 0) are not used: the vertex faces a hole of the
-  /// scan (soles, armpits, crotch), not its surface.
-  double max_distance = 0.05;
+  /// scan (soles, armpits, crotch) or a garment's edge, not the surface over it.
+  double max_distance = 0.02;
   /// Rounds of (nearest neighbours, linear solve), ≥ 1.
   int rounds = 3;
 };
