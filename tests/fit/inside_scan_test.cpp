@@ -27,37 +27,37 @@ TEST(InsideScan, ABodyOutsideTheScanIsDrawnOntoItAndOneInsideStays) {
   const Spheres s;
   const Eigen::RowVector3d origin = Eigen::RowVector3d::Zero();
   const InsideScanOptions o;
-  // 3 cm outside: every vertex is drawn onto the scan (a uniform shrink costs the displacement's
-  // Laplace offsets little against the hinge's 3 cm per vertex).
-  const Vertices outside = s.at(0.33, origin);
+  // 1.5 cm outside: every vertex is drawn onto the scan (a uniform shrink costs the
+  // displacement's Laplace offsets little against the hinge's 1.5 cm per vertex).
+  const Vertices outside = s.at(0.315, origin);
   EXPECT_GT(share_outside(outside, s.index, 0.005, o.max_distance), 0.99);
   const Vertices V = keep_inside_scan(outside, s.topo, s.index, o);
   EXPECT_NEAR(mean_radius(V, origin), 0.3, 0.003);
   EXPECT_LT(share_outside(V, s.index, 0.005, o.max_distance), 0.01);
-  // 3 cm inside: no vertex is outside, so the body does not move.
-  const Vertices inside = s.at(0.27, origin);
+  // 1.5 cm inside: no vertex is outside, so the body does not move.
+  const Vertices inside = s.at(0.285, origin);
   EXPECT_EQ(keep_inside_scan(inside, s.topo, s.index, o), inside);
 }
 
 TEST(InsideScan, APartlyOutsideBodyMovesBackAndTheWeightZeroIsTheIdentity) {
-  // A body of the scan's size 2 cm off centre: its outer side is pulled in and the body moves
+  // A body of the scan's size 1.5 cm off centre: its outer side is pulled in and the body moves
   // back towards the scan's centre, its far side (inside the scan) following; weight 0 leaves it.
   const Spheres s;
-  const Eigen::RowVector3d off(0.02, 0, 0);
+  const Eigen::RowVector3d off(0.015, 0, 0);
   const Vertices start = s.at(0.3, off);
   InsideScanOptions o;
   const Vertices V = keep_inside_scan(start, s.topo, s.index, o);
-  EXPECT_LT(V.colwise().mean().norm(), 0.01);
+  EXPECT_LT(V.colwise().mean().norm(), 0.0075);
   EXPECT_LT(share_outside(V, s.index, 0.005, o.max_distance), 0.01);
   o.weight = 0;
   EXPECT_EQ(keep_inside_scan(start, s.topo, s.index, o), start);
 }
 
 TEST(InsideScan, FarPairsAreIgnored) {
-  // A body 10 cm outside the scan is farther than max_distance (5 cm) from it: untouched.
+  // A body 5 cm outside the scan is farther than max_distance (2 cm) from it: untouched.
   const Spheres s;
-  const Vertices start = s.at(0.4, Eigen::RowVector3d::Zero());
-  EXPECT_EQ(share_outside(start, s.index, 0.005, 0.05), 0);
+  const Vertices start = s.at(0.35, Eigen::RowVector3d::Zero());
+  EXPECT_EQ(share_outside(start, s.index, 0.005, InsideScanOptions{}.max_distance), 0);
   EXPECT_EQ(keep_inside_scan(start, s.topo, s.index, InsideScanOptions{}), start);
 }
 
