@@ -226,6 +226,7 @@ Fitter::Fitter(const Model& model, FitOptions options)
   if (options_.clothing == Clothing::kMinimal) {
     options_.posture.clothing_distance = 0;
     options_.shape.clothing_weight = 0;
+    options_.inside_scan.weight = 0;  // the scan is the body: a one-sided term only shrinks it
   }
 }
 
