@@ -1,6 +1,6 @@
 #include "bodyshape/fit/canonical_frame.h"
 
-#include <Eigen/SVD>
+#include <Eigen/Geometry>
 
 #include "bodyshape/core/error.h"
 
@@ -48,20 +48,16 @@ Mesh on_frame_grid(Mesh m) {
 
 RigidMotion motion_to_template(const RiggedTemplate& t, const LandmarkPositions& given) {
   if (!given.allFinite()) throw InvalidInput("landmarks: non-finite positions");
-  // Kabsch: R minimising Σ‖R (b_k − b̄) − (a_k − ā)‖², a the template's landmarks, b the given.
+  // R, t minimising Σ‖R b_k + t − a_k‖², a the template's landmarks, b the given (Umeyama).
   Eigen::Matrix<double, 3, kNumLandmarks> A, B;
   for (int k = 0; k < kNumLandmarks; ++k) {
     A.col(k) = t.V.row(t.landmark_vertex[static_cast<size_t>(k)]).transpose();
     B.col(k) = given.row(k).transpose();
   }
-  const Eigen::Vector3d ma = A.rowwise().mean(), mb = B.rowwise().mean();
-  const Eigen::Matrix3d S = (A.colwise() - ma) * (B.colwise() - mb).transpose();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
+  const Eigen::Matrix4d T = Eigen::umeyama(B, A, false);
   RigidMotion m;
-  m.R = svd.matrixU() * D * svd.matrixV().transpose();
-  m.t = ma - m.R * mb;
+  m.R = T.topLeftCorner<3, 3>();
+  m.t = T.topRightCorner<3, 1>();
   return m;
 }
 

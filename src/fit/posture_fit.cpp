@@ -1,6 +1,7 @@
 #include "bodyshape/fit/posture_fit.h"
 
 #include <LBFGS.h>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -353,25 +354,21 @@ std::string PostureFitResult::summary() const {
 
 Posture initial_posture_from_landmarks(const RiggedTemplate& t, const LandmarkPositions& target) {
   if (!target.allFinite()) throw InvalidInput("initial posture: non-finite landmark positions");
-  // Umeyama: similarity x ↦ s R x + τ minimising Σ‖s R a_j + τ − b_j‖².
+  // The similarity x ↦ s R x + τ minimising Σ‖s R a_j + τ − b_j‖² (Umeyama).
   Eigen::Matrix<double, 3, kNumLandmarks> A, B;
   for (int k = 0; k < kNumLandmarks; ++k) {
     A.col(k) = t.V.row(t.landmark_vertex[static_cast<size_t>(k)]).transpose();
     B.col(k) = target.row(k).transpose();
   }
-  const Eigen::Vector3d ma = A.rowwise().mean(), mb = B.rowwise().mean();
-  const Eigen::Matrix<double, 3, kNumLandmarks> A0 = A.colwise() - ma, B0 = B.colwise() - mb;
-  const Eigen::Matrix3d S = B0 * A0.transpose() / kNumLandmarks;
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
-  const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
-  const double var_a = A0.squaredNorm() / kNumLandmarks;
-  if (var_a <= 0) throw InvalidInput("initial posture: template landmarks coincide");
-  const double s = (svd.singularValues().asDiagonal() * D).trace() / var_a;
+  if ((A.colwise() - A.rowwise().mean()).squaredNorm() <= 0)
+    throw InvalidInput("initial posture: template landmarks coincide");
+  const Eigen::Matrix4d T = Eigen::umeyama(A, B, true);
+  const double s = T.topLeftCorner<3, 3>().col(0).norm();
+  if (!(s > 0)) throw InvalidInput("initial posture: the given landmarks coincide");
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>() / s;
+  const Eigen::Vector3d tau = T.topRightCorner<3, 1>();
   // The root transform is x ↦ T(hips + τ') s R (x − hips): τ' = s R hips + τ − hips.
   const Eigen::Vector3d hips = t.skeleton.joints.row(0).transpose();
-  const Eigen::Vector3d tau = mb - s * R * ma;
   Posture p = identity_posture();
   p.root_rotation = matrix_to_axis_angle(R);
   p.scale = s;

@@ -1,6 +1,7 @@
 #include "bodyshape/sscape/sscape.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -77,14 +78,8 @@ Eigen::Affine3d rigid_alignment(const Vertices& source, const Vertices& target) 
     throw InvalidInput("rigid alignment: " + std::to_string(source.rows()) + " and " +
                        std::to_string(target.rows()) + " points");
   }
-  const Eigen::RowVector3d ms = source.colwise().mean(), mt = target.colwise().mean();
-  const Eigen::Matrix3d S = (target.rowwise() - mt).transpose() * (source.rowwise() - ms);
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
-  Eigen::Affine3d T = Eigen::Affine3d::Identity();
-  T.linear() = svd.matrixU() * D * svd.matrixV().transpose();
-  T.translation() = mt.transpose() - T.linear() * ms.transpose();
+  Eigen::Affine3d T;
+  T.matrix() = Eigen::umeyama(source.transpose(), target.transpose(), false);
   return T;
 }
 

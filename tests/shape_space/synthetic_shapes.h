@@ -4,7 +4,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -17,16 +16,14 @@
 
 namespace bodyshape::testing {
 
-/// Per-vertex distances between A and B after the best rigid alignment of A onto B (Kabsch).
+/// Per-vertex distances between A and B after the best rigid alignment of A onto B (Umeyama without
+/// scale).
 inline Eigen::VectorXd rigid_aligned_distances(const Vertices& A, const Vertices& B) {
-  const Eigen::RowVector3d ca = A.colwise().mean(), cb = B.colwise().mean();
-  const Eigen::MatrixX3d a = A.rowwise() - ca, b = B.rowwise() - cb;
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(a.transpose() * b,
-                                        Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
-  const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();  // b ≈ R a
-  return ((a * R.transpose()) - b).rowwise().norm();
+  const Eigen::Matrix4d T = Eigen::umeyama(A.transpose(), B.transpose(), false);  // b ≈ R a + t
+  return ((A * T.topLeftCorner<3, 3>().transpose()).rowwise() +
+          T.topRightCorner<3, 1>().transpose() - B)
+      .rowwise()
+      .norm();
 }
 
 /// A rigid motion: rotation about a unit axis by `angle`, then translation.
