@@ -158,6 +158,7 @@ FitOptions FitOptions::paper() {
   o.restriction.bound = 9;
   o.subject_skeleton = false;
   o.inside_scan.weight = 0;
+  o.posture_offsets = false;
   return o;
 }
 
@@ -367,6 +368,13 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
 
   RestrictionOptions ro = options_.restriction;
   ro.confidence = confidence;
+  if (options_.posture_offsets) {
+    for (int i : est.frames) {
+      const Posture& p = frames[static_cast<size_t>(i)].posture;
+      ro.posture_offsets.push_back(
+          posture_offsets(pose_template(model_.rigged, p), model_.rigged.V, p.scale, topo_));
+    }
+  }
   // The skeleton anchor holds the model's regressed joints (DESIGN §5).
   ro.reconstruction.anchor =
       ro.reconstruction.anchor_weight > 0 ? &model_.joint_regressor.weights : nullptr;

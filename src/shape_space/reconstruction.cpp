@@ -325,10 +325,21 @@ RestrictionResult restrict_to_shape_space(
     throw InvalidInput("restrict_to_shape_space: the shape space has " +
                        std::to_string(space.num_vertices()) + " vertices, the topology " +
                        std::to_string(topo.num_vertices()));
+  const std::vector<Vertices>& delta = options.posture_offsets;
+  if (!delta.empty() && delta.size() != frames.size())
+    throw InvalidInput("restrict_to_shape_space: " + std::to_string(delta.size()) +
+                       " posture offsets for " + std::to_string(frames.size()) + " frames");
+  for (const Vertices& d : delta) {
+    if (d.rows() != topo.num_vertices() || !d.allFinite())
+      throw InvalidInput("restrict_to_shape_space: a posture offset is not #V finite rows");
+  }
   RestrictionResult res;
-  for (const Vertices& T : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const Vertices& T = frames[i];
     res.frame_scales.push_back(average_geodesic_distance(T, topo.faces()));
-    res.projections.push_back(space.project(T, topo, res.frame_scales.back()));
+    Vertices omega = laplace_coordinates(T, topo);
+    if (!delta.empty()) omega -= delta[i];
+    res.projections.push_back(space.project(feature_vector(omega, res.frame_scales.back())));
   }
   res.mean = mean_of_projections(res.projections, options.confidence);
   res.z = bound_to_ellipsoid(res.mean, space.variances, options.bound_for(space.num_components()),
@@ -338,9 +349,20 @@ RestrictionResult restrict_to_shape_space(
   ReconstructionOptions ro = options.reconstruction;
   ro.target_scale = res.scale;
   ro.average_geodesic_distance = average_geodesic_distance;
-  for (const Vertices& T : frames)
-    res.frames.push_back(reconstruct_from_coordinates(T, topo, omega, ro));
+  for (size_t i = 0; i < frames.size(); ++i) {
+    res.frames.push_back(reconstruct_from_coordinates(
+        frames[i], topo, delta.empty() ? omega : Vertices(omega + delta[i]), ro));
+  }
   return res;
+}
+
+Vertices posture_offsets(const Vertices& posed, const Vertices& rest, double scale,
+                         const LaplaceTopology& topo) {
+  if (posed.rows() != topo.num_vertices() || rest.rows() != topo.num_vertices())
+    throw InvalidInput("posture_offsets: the meshes are not in the topology");
+  if (!(scale > 0) || !std::isfinite(scale))
+    throw InvalidInput("posture_offsets: the scale must be positive and finite");
+  return laplace_coordinates(posed, topo) - scale * laplace_coordinates(rest, topo);
 }
 
 }  // namespace bodyshape

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SVD>
+#include <algorithm>
+#include <cstdio>
 #include <random>
 
 #include "bodyshape/core/error.h"
@@ -308,6 +310,53 @@ TEST(ShapeSpace, RestrictionProjectsAveragesBoundsAndRescales) {
   EXPECT_TRUE(b.bounded);
   EXPECT_NEAR(mahalanobis_squared(b.z, S.variances), 1e-4, 1e-12);
   EXPECT_THROW(restrict_to_shape_space(S, topo, {}, testing::proxy_scale), InvalidInput);
+}
+
+TEST(ShapeSpace, PostureOffsetsCarryTheFramesPostureThroughTheRestriction) {
+  // A space of straight limbs only (every component kept) and one of its subjects in two bent
+  // postures. Without offsets the bend is not in the space; with the frames' own offsets
+  // (posed minus straight) the restriction returns the frames; with a template's (another
+  // subject bent alike) it comes closer to them than without.
+  const testing::LimbDatabase db = testing::limb_database(10, 1, 0.0, 0.2, 21);
+  const LaplaceTopology topo(db.templ.F, db.templ.V.rows());
+  ShapeSpaceOptions so;
+  so.variance_kept = 1.0;
+  const ShapeSpace S = train_shape_space(db.meshes, db.scales, topo, so);
+  const testing::LimbSubject& s = db.subject[3];
+  const Vertices straight = testing::limb_shape(db.templ.V, s.a, s.b, s.c, s.bump);
+  const Vertices other = testing::limb_shape(db.templ.V, 0.06, 0.05, 0.8, 0.0);
+  std::vector<Vertices> frames;
+  RestrictionOptions own, templ, none;
+  for (const double angle : {0.5, -0.4}) {
+    frames.push_back(
+        testing::rigid_motion(testing::bend(straight, angle, 0.2), {0, 1, 1}, angle, {0, 1, 0}));
+    own.posture_offsets.push_back(posture_offsets(frames.back(), straight, 1.0, topo));
+    templ.posture_offsets.push_back(
+        posture_offsets(testing::bend(other, angle, 0.2), other, 1.0, topo));
+  }
+  for (RestrictionOptions* o : {&own, &templ, &none}) o->reconstruction.max_iterations = 300;
+  const auto error = [&](const RestrictionOptions& o) {
+    const RestrictionResult r = restrict_to_shape_space(S, topo, frames, testing::proxy_scale, o);
+    double e = 0;
+    for (size_t i = 0; i < frames.size(); ++i)
+      e = std::max(e, testing::rigid_aligned_distances(r.frames[i].V, frames[i]).maxCoeff());
+    return e;
+  };
+  const double e_own = error(own), e_templ = error(templ), e_none = error(none);
+  std::printf("largest error to the frames: own offsets %.3f mm, template's %.3f, none %.3f\n",
+              1e3 * e_own, 1e3 * e_templ, 1e3 * e_none);
+  EXPECT_LT(e_own, 0.1 * e_none);
+  EXPECT_LT(e_templ, e_none);
+  // Every frame needs one offset of the topology's size.
+  RestrictionOptions bad;
+  bad.posture_offsets = {own.posture_offsets[0]};
+  EXPECT_THROW(restrict_to_shape_space(S, topo, frames, testing::proxy_scale, bad), InvalidInput);
+  bad.posture_offsets = {own.posture_offsets[0], Vertices::Zero(3, 3)};
+  EXPECT_THROW(restrict_to_shape_space(S, topo, frames, testing::proxy_scale, bad), InvalidInput);
+  EXPECT_THROW(posture_offsets(straight, straight, 0.0, topo), InvalidInput);
+  // A rigid motion and a uniform scale change no coordinate beyond the scale.
+  const Vertices moved = 1.2 * testing::rigid_motion(straight, {1, 0, 0}, 0.7, {1, 2, 3});
+  EXPECT_LT(posture_offsets(moved, straight, 1.2, topo).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 }  // namespace

@@ -117,6 +117,11 @@ struct FitOptions {
   /// Step 4's scan term: the restricted bodies kept inside the scans (fit/inside_scan.h,
   /// DESIGN §5); weight 0 = the paper.
   InsideScanOptions inside_scan;
+  /// Step 4 removes from every frame's coordinates what its posture alone changes, Δ_i of the
+  /// template posed by the frame's step-2 posture, before projecting, and puts it back on the
+  /// frame's target ω(z) + Δ_i (RestrictionOptions::posture_offsets, DESIGN §5); false = the
+  /// paper.
+  bool posture_offsets = true;
 
   /// The paper's algorithm (§5) for comparison: its landmark potentials (node and edge weight
   /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_nn

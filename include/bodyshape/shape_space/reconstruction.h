@@ -112,6 +112,11 @@ struct RestrictionOptions {
   /// Options of each E_human minimisation; target_scale and average_geodesic_distance are set by
   /// restrict_to_shape_space.
   ReconstructionOptions reconstruction;
+  /// Per frame (empty: none, the paper): Δ_i, the change of the Laplace coordinates that frame
+  /// i's posture alone makes (#V by 3, metres; posture_offsets()). The localised coordinates are
+  /// only nearly posture invariant (DESIGN §5, "Posture offsets"): with Δ, frame i is projected
+  /// from ω(T_i) − Δ_i and deformed to ω(z) + Δ_i.
+  std::vector<Vertices> posture_offsets;
 };
 
 struct RestrictionResult {
@@ -123,6 +128,13 @@ struct RestrictionResult {
   double scale = 0;                          ///< s reconstructed from z (metres)
   std::vector<ReconstructionResult> frames;  ///< every T_i deformed to ω(z), scaled to s
 };
+
+/// Δ of RestrictionOptions::posture_offsets for a body in the posture of `posed`: the Laplace
+/// coordinates of `posed` (a template in that posture, e.g. posed by linear blend skinning) minus
+/// those of `rest` (the same template in the standard posture) times `scale` (the posture's size
+/// relative to `rest`). Both #V by 3 in `topo`.
+Vertices posture_offsets(const Vertices& posed, const Vertices& rest, double scale,
+                         const LaplaceTopology& topo);
 
 /// The restriction step of paper §5.4: project every frame T_i (#V by 3 each, topology `topo`)
 /// with its scale average_geodesic_distance(T_i), take the (confidence-weighted) mean, bound it
