@@ -126,7 +126,7 @@ struct RestrictionResult {
   Eigen::VectorXd z;                         ///< the representative after the bound
   bool bounded = false;                      ///< whether the bound moved the mean
   double scale = 0;                          ///< s reconstructed from z (metres)
-  std::vector<ReconstructionResult> frames;  ///< every T_i deformed to ω(z), scaled to s
+  std::vector<ReconstructionResult> frames;  ///< every T_i deformed to ω(z) (+ Δ_i), scaled to s
 };
 
 /// Δ of RestrictionOptions::posture_offsets for a body in the posture of `posed`: the Laplace

@@ -35,7 +35,7 @@ struct SscapeTrainOptions {
   double procrustes_tolerance = 1e-7;
 };
 
-/// Rotation + translation taking `source` to `target` in the least-squares sense (Umeyama without scale; both
+/// Rotation + translation taking `source` to `target` in the least-squares sense (Umeyama; both
 /// #V × 3, same vertex order); no scale, no reflection.
 Eigen::Affine3d rigid_alignment(const Vertices& source, const Vertices& target);
 
