@@ -111,6 +111,10 @@ if(BODYSHAPE_BUILD_TESTS)
   endif()
   add_executable(bodyshape_tests ${BODYSHAPE_TEST_SOURCES} ${BODYSHAPE_TEST_SUPPORT} ${PROJECT_SOURCE_DIR}/tests/test_util.cpp)
   target_include_directories(bodyshape_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # The Slurm scripts of `bodyshape batch --slurm` are free functions without CLI11, tested
+  # directly (tests/apps/batch_slurm_test.cpp).
+  target_sources(bodyshape_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/bodyshape/batch_slurm.cpp)
+  target_include_directories(bodyshape_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/bodyshape)
   target_link_libraries(bodyshape_tests PRIVATE bodyshape GTest::gtest GTest::gtest_main)
   target_compile_definitions(bodyshape_tests PRIVATE
     BODYSHAPE_CLI_PATH="$<TARGET_FILE:bodyshape_cli>")
@@ -130,6 +134,14 @@ if(BODYSHAPE_BUILD_TESTS)
            COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/check_layers.py --self-test)
   set_tests_properties(Layers.IncludesFollowTheModuleOrder Layers.CheckerReportsAnUpwardInclude
                        PROPERTIES TIMEOUT 60)
+  # `bodyshape batch --slurm --submit` on a single-node Slurm cluster that the script starts and
+  # stops itself (about 30 s); skipped, with the reason printed, where Slurm is not installed or
+  # its daemons cannot run (exit 77).
+  add_test(NAME Slurm.BatchArrayOnASingleNodeCluster
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_batch_test.sh
+                   $<TARGET_FILE:bodyshape_cli>)
+  set_tests_properties(Slurm.BatchArrayOnASingleNodeCluster PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endif()
 
 if(BODYSHAPE_BUILD_BENCH)

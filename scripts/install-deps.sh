@@ -2,8 +2,8 @@
 # Installs the Debian packages bodyshape builds and runs with. Idempotent; needs root (or sudo).
 # One package per find_package() / pkg_check_modules() / find_path() of CMakeLists.txt (OpenMP
 # and the sanitizer runtimes come with build-essential's GCC), plus ca-certificates for the
-# HTTPS asset download, python3-numpy for the helper scripts and chromium for the test that opens
-# the report page in a browser.
+# HTTPS asset download, python3-numpy for the helper scripts, chromium for the test that opens
+# the report page in a browser and slurm-wlm for the test of `bodyshape batch --slurm`.
 set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
@@ -14,6 +14,10 @@ PACKAGES=(
   libcurl4-openssl-dev libssl-dev zlib1g-dev libstb-dev libzip-dev libcsv-dev python3-numpy ca-certificates
   chromium  # headless, for the report page's browser test (tests/report)
   pybind11-dev python3-dev python3-pytest  # the Python module (python/, docs/PYTHON.md) and its tests
+  # Slurm and munge for the single-node cluster of tests/slurm, which starts its own daemons with
+  # its own configuration; the packaged services stay down (slurmctld and slurmd have no
+  # /etc/slurm/slurm.conf; in a container policy-rc.d keeps munge down too).
+  slurm-wlm
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

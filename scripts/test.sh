@@ -21,7 +21,7 @@ SANITIZE_DIR=${BODYSHAPE_SANITIZE_BUILD_DIR:-build-sanitize}
 # GoogleTest suites run under the sanitizers: prefixes of suite names (the part of a test name
 # before the '.'), space-separated. The parsers and file handling, where a memory error would
 # hide. Extend the list here (or override it through the environment).
-SANITIZE_SUITES=${BODYSHAPE_SANITIZE_SUITES:-"Obj Ply MeshIo Npz AtomicFile OutputFolder Assets Topology Bvh MakeHumanTarget ProxyReader ReportEval ReportInput ReportFit Plot"}
+SANITIZE_SUITES=${BODYSHAPE_SANITIZE_SUITES:-"Obj Ply MeshIo Npz AtomicFile OutputFolder Assets Topology Bvh MakeHumanTarget ProxyReader ReportEval ReportInput ReportFit Plot BatchSlurm"}
 
 status=0
 

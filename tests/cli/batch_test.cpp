@@ -1,14 +1,21 @@
 // `bodyshape batch` as a user meets it (docs/BATCH.md): every fit of a manifest lands in OUT/ID
 // as `bodyshape fit` writes it and is summarised from its result.json; bad lines are reported by
-// line and the rest runs; a re-run skips the finished fits and resumes an interrupted one.
+// line and the rest runs; a re-run skips the finished fits and resumes an interrupted one. With
+// --slurm it writes a job array whose tasks (run here by bash, as Slurm would) and summary job
+// fill the same folders and summaries.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -331,6 +338,189 @@ TEST(BatchCli, ReRunSkipsFinishedFitsAndResumesAnInterruptedOne) {
   expect_summary_matches_result(out, "one", "skipped-finished");
   expect_summary_matches_result(out, "two", "skipped-finished");
   for (const fs::path& p : kept) EXPECT_EQ(fs::last_write_time(p), old) << p;
+}
+
+// Runs `command` with /bin/sh; its exit code, and its stdout+stderr in `output`.
+int run_shell(const std::string& command, std::string* output) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return -1;
+  std::array<char, 4096> buf{};
+  std::string out;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string quoted(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+// The tasks of the array run here one after another, as Slurm would run them, and then the
+// summary job: the same fit folders and summaries as a plain batch.
+TEST(BatchCli, SlurmArrayTasksAndSummaryJobFitTheEntriesLeftAndSummariseThem) {
+  const TempDir tmp;
+  make_inputs(tmp);
+  // A manifest and an output folder with spaces in their paths.
+  fs::create_directories(tmp / "my fits");
+  const fs::path manifest = tmp / "my fits/fits.csv";
+  std::ofstream(manifest)
+      << "id,mode,scans,landmarks,model\n"
+         "first,postures,../subject/scans/000.ply,../first.json,../model.npz\n"
+         "missing,postures,../subject/scans/007.ply,../first.json,../model.npz\n"
+         "both,postures,../subject/scans/*.ply,../subject/truth/landmarks.json,../model.npz\n"
+         "logs,postures,../subject/scans/000.ply,../first.json,../model.npz\n";
+  const fs::path out = tmp / "slurm out";
+  const std::string args = "batch " + quoted(manifest) + " --out " + quoted(out) + " --slurm";
+  std::string text;
+  ASSERT_EQ(run_cli(args + " --slurm-concurrency 1", &text), 0) << text;
+  // Bad entries are reported as the batch reports them, and left out of the array.
+  EXPECT_TRUE(mentions(text, manifest.string() + ":3: scans: ")) << text;
+  EXPECT_TRUE(mentions(text, manifest.string() + ":5: id: 'logs' is the folder of the Slurm logs"))
+      << text;
+  EXPECT_TRUE(mentions(text, "2 fits in a Slurm job array (--array=0,2%1)")) << text;
+  EXPECT_TRUE(mentions(text, "submit with:\n  sh " + quoted(out / "slurm/submit.sh"))) << text;
+  EXPECT_FALSE(fs::exists(out / "summary.csv"));
+  const std::string array = read_text_file(out / "slurm/array.sbatch");
+  EXPECT_TRUE(mentions(array, "#SBATCH --array=0,2%1\n")) << array;
+  EXPECT_TRUE(mentions(array, "#SBATCH --output=\"" + (out / "logs").string() + "/fit-%A_%a.out\""))
+      << array;
+  EXPECT_TRUE(fs::is_directory(out / "logs"));
+
+  // Without Slurm's task id the script refuses to run.
+  EXPECT_NE(run_shell("bash " + quoted(out / "slurm/array.sbatch"), &text), 0);
+  EXPECT_TRUE(mentions(text, "SLURM_ARRAY_TASK_ID")) << text;
+  for (const char* task : {"0", "2"}) {
+    ASSERT_EQ(run_shell(std::string("SLURM_ARRAY_TASK_ID=") + task + " bash " +
+                            quoted(out / "slurm/array.sbatch"),
+                        &text),
+              0)
+        << text;
+    EXPECT_TRUE(mentions(text, ": done in ")) << text;
+    EXPECT_FALSE(fs::exists(out / "summary.csv"));  // the tasks write no summary
+  }
+  EXPECT_TRUE(fs::exists(out / "slurm/tasks/first.json"));
+  // The summary job: the bad entries failed, so its exit status is 1.
+  EXPECT_EQ(run_shell("bash " + quoted(out / "slurm/summary.sbatch"), &text), 1) << text;
+  EXPECT_TRUE(mentions(text, "4 fits: 2 done, 0 finished before (skipped), 2 failed")) << text;
+  expect_summary_matches_result(out, "first", "done");
+  expect_summary_matches_result(out, "both", "done");
+  const auto rows = read_csv(out / "summary.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_TRUE(mentions(rows[1].at("error"), ":3: scans: ")) << rows[1].at("error");
+  EXPECT_EQ(rows[3].at("status"), "failed");
+  EXPECT_GT(std::stod(rows[0].at("seconds")), 0);
+
+  // Re-submitting after the array: the finished fits are left out, so there is nothing to
+  // submit and the summary is written at once.
+  fs::remove(out / "summary.csv");
+  EXPECT_EQ(run_cli(args, &text), 1) << text;
+  EXPECT_TRUE(mentions(text, "nothing to submit: 2 finished before, 2 bad")) << text;
+  expect_summary_matches_result(out, "first", "skipped-finished");
+  expect_summary_matches_result(out, "both", "skipped-finished");
+
+  // A task whose fit never ended (cancelled, out of time) fails in the summary, naming the logs.
+  fs::remove(out / "first/result.json");
+  ASSERT_EQ(run_cli(args, &text), 0) << text;
+  EXPECT_TRUE(mentions(text, "1 fits in a Slurm job array (--array=0)")) << text;
+  EXPECT_EQ(
+      run_cli("batch " + quoted(manifest) + " --out " + quoted(out) + " --summary-only", &text), 1);
+  const auto after = read_csv(out / "summary.csv");
+  EXPECT_EQ(after[0].at("status"), "failed");
+  EXPECT_TRUE(mentions(after[0].at("error"), "not fitted: " + (out / "first/result.json").string()))
+      << after[0].at("error");
+  EXPECT_EQ(after[2].at("status"), "skipped-finished");
+}
+
+// Sets an environment variable for the scope of the object.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const std::string& value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    setenv(name, value.c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (old_)
+      setenv(name_, old_->c_str(), 1);
+    else
+      unsetenv(name_);
+  }
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+TEST(BatchCli, SlurmSubmitRunsSbatchFromPathAndRefusesWithoutIt) {
+  const TempDir tmp;
+  // Empty inputs: the manifest checks only that the files exist, and no fit runs here.
+  for (const char* f : {"a.ply", "lm.json", "model.npz"}) std::ofstream(tmp / f) << "";
+  std::ofstream(tmp / "fits.csv") << "id,mode,scans,landmarks,model\n"
+                                     "a,postures,a.ply,lm.json,model.npz\n"
+                                     "b,postures,a.ply,lm.json,model.npz\n";
+  const std::string manifest = (tmp / "fits.csv").string();
+  // An sbatch stand-in that records its arguments and prints job ids as --parsable does.
+  fs::create_directories(tmp / "bin");
+  std::ofstream(tmp / "bin/sbatch")
+      << "#!/bin/sh\n"
+         "echo \"$*\" >>\"$(dirname \"$0\")/calls\"\n"
+         "case \"$*\" in *summary*) echo 8;; *) echo '7;cluster';; esac\n";
+  fs::permissions(tmp / "bin/sbatch", fs::perms::owner_all);
+  std::string text;
+  {
+    const ScopedEnv path("PATH", (tmp / "bin").string() + ":" + std::getenv("PATH"));
+    ASSERT_EQ(run_cli("batch " + manifest + " --out " + (tmp / "out").string() +
+                          " --slurm --submit --slurm-option time=00:30:00",
+                      &text),
+              0)
+        << text;
+  }
+  EXPECT_TRUE(mentions(text, "slurm: array job 7, summary job 8")) << text;
+  EXPECT_EQ(read_text_file(tmp / "bin/calls"),
+            "--parsable " + (tmp / "out/slurm/array.sbatch").string() +
+                "\n--parsable --dependency=afterany:7 " +
+                (tmp / "out/slurm/summary.sbatch").string() + "\n");
+  EXPECT_TRUE(mentions(read_text_file(tmp / "out/slurm/array.sbatch"), "#SBATCH --time=00:30:00"));
+
+  // No sbatch on PATH: a clear error, and nothing written.
+  fs::create_directories(tmp / "empty");
+  {
+    const ScopedEnv path("PATH", (tmp / "empty").string());
+    EXPECT_EQ(
+        run_cli("batch " + manifest + " --out " + (tmp / "out2").string() + " --slurm --submit",
+                &text),
+        1);
+  }
+  EXPECT_TRUE(mentions(text, "--submit: sbatch is not on PATH (" + (tmp / "empty").string()))
+      << text;
+  EXPECT_TRUE(mentions(text, "leave --submit out")) << text;
+  EXPECT_FALSE(fs::exists(tmp / "out2"));
+
+  // The options' ranges and combinations, each named.
+  const std::string base = "batch " + manifest + " --out " + (tmp / "out3").string();
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {" --slurm --slurm-concurrency -1", "--slurm-concurrency"},
+      {" --slurm --slurm-concurrency 100001", "--slurm-concurrency"},
+      {" --slurm --slurm-cpus 0", "--slurm-cpus"},
+      {" --slurm --slurm-cpus 1025", "--slurm-cpus"},
+      {" --slurm --slurm-option array=1", "--slurm-option"},
+      {" --submit", "--slurm"},
+      {" --slurm-concurrency 2", "--slurm"},
+      {" --only-index -1", "--only-index"},
+      {" --only-index 2", "--only-index 2: " + manifest + " has 2 entries (indices 0 to 1)"},
+      {" --slurm --summary-only", "--summary-only"},
+  };
+  for (const auto& [option, named] : bad) {
+    EXPECT_NE(run_cli(base + option, &text), 0) << option;
+    EXPECT_TRUE(mentions(text, named)) << option << "\n" << text;
+    EXPECT_FALSE(mentions(text, "internal error")) << option << "\n" << text;
+  }
+  ASSERT_EQ(run_cli("batch --help", &text), 0);
+  for (const char* word : {"--slurm", "--slurm-concurrency", "--slurm-cpus", "--slurm-option",
+                           "--submit", "--only-index", "--summary-only", "INT in [0 - 100000]",
+                           "INT in [1 - 1024]", "SLURM_ARRAY_TASK_ID", "OUT/logs/"})
+    EXPECT_TRUE(mentions(text, word)) << word << "\n" << text;
 }
 
 }  // namespace
