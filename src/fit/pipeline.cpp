@@ -136,6 +136,7 @@ PostureFitOptions FitOptions::lbfgs_posture_options() {
 PostureFitOptions FitOptions::clothing_posture_options() {
   PostureFitOptions o;
   o.clothing_distance = 0.02;
+  o.landmark_weight = 0.1;
   return o;
 }
 
@@ -151,6 +152,7 @@ FitOptions FitOptions::paper() {
   o.prediction.use_paper_potentials();
   o.label_centre = LabelSetCentre::kPreviousPrediction;
   o.posture.clothing_distance = 0;
+  o.posture.landmark_weight = 0;
   o.shape.local_neighbourhoods = false;
   o.restriction.reconstruction.anchor_weight = 0;
   o.scale_source = ScaleSource::kShapeSpace;
@@ -194,6 +196,8 @@ void FitOptions::validate() const {
         "the restriction anchor weight must be in [0, 1e6]");
   check(posture.clothing_distance >= 0 && posture.clothing_distance <= 1,
         "the posture fit's clothing distance must be in [0, 1] metres");
+  check(posture.landmark_weight >= 0 && posture.landmark_weight <= 10,
+        "the posture fit's landmark weight must be in [0, 10]");
   check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
   check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
         "scan smoothing must be 0 to 100 Taubin pairs");
@@ -321,7 +325,8 @@ FrameFit Fitter::fit_frame(const Mesh& scan, int index,
     const PostureFitResult lnd =
         fit_posture_to_landmarks(model_.rigged, f.landmarks, init, options_.landmark_posture);
     const PostureFitResult nn =
-        fit_posture_to_scan(model_.rigged, tree, lnd.posture, options_.posture);
+        fit_posture_to_scan(model_.rigged, tree, lnd.posture, options_.posture,
+                            f.landmarks_given ? &f.landmarks : nullptr);
     f.seconds.posture = seconds_since(t0);
     f.posture = nn.posture;
     f.posture_summary = "E_lnd: " + lnd.summary() + "; E_nn: " + nn.summary();

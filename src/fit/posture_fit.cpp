@@ -428,10 +428,16 @@ PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const Landmar
 }
 
 PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& scan,
-                                     const Posture& init, const PostureFitOptions& options) {
+                                     const Posture& init, const PostureFitOptions& options,
+                                     const LandmarkPositions* landmarks) {
   const auto t0 = Clock::now();
   if (!(options.clothing_distance >= 0 && options.clothing_distance <= 1))
     throw InvalidInput("fit_posture_to_scan: clothing_distance must be in [0, 1] m");
+  if (!(options.landmark_weight >= 0 && options.landmark_weight <= 10))
+    throw InvalidInput("fit_posture_to_scan: landmark_weight must be in [0, 10]");
+  if (landmarks && !landmarks->allFinite())
+    throw InvalidInput("fit_posture_to_scan: non-finite landmark positions");
+  const bool with_landmarks = landmarks && options.landmark_weight > 0;
   const double cos_max = std::cos(options.max_normal_angle);
   PostureVector x = to_vector(init);
   PostureFitResult result;
@@ -470,11 +476,25 @@ PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& s
       if (d < 0) weights[i] = 1.0 / (1.0 + (d / tau) * (d / tau));
     }
     const double mean = sum / static_cast<double>(verts.size());
+    const int pairs = static_cast<int>(verts.size());
+    if (with_landmarks) {
+      if (weights.empty()) weights.assign(verts.size(), 1.0);
+      double total = 0;
+      for (double w : weights) total += w;
+      const double w_landmark = options.landmark_weight * total / kNumLandmarks;
+      const Eigen::Index n = targets.rows();
+      targets.conservativeResize(n + kNumLandmarks, 3);
+      for (int q = 0; q < kNumLandmarks; ++q) {
+        verts.push_back(t.landmark_vertex[static_cast<size_t>(q)]);
+        targets.row(n + q) = landmarks->row(q);
+        weights.push_back(w_landmark);
+      }
+    }
     result.correspondence_seconds += std::chrono::duration<double>(Clock::now() - t_corr).count();
     PointProblem problem{t, verts, targets, weights};
     if (it == 0) result.initial_energy = energy(problem, x);
     result.mean_distance = mean;
-    result.pairs = static_cast<int>(verts.size());
+    result.pairs = pairs;
     result.icp_iterations = it + 1;
     if (prev_mean >= 0 && std::abs(prev_mean - mean) <= std::max(options.icp_tolerance * prev_mean,
                                                                  options.icp_absolute_tolerance)) {

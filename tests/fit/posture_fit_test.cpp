@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -100,6 +101,49 @@ TEST(PostureFit, ClothingDistanceKeepsALooseGarmentFromInflatingTheScale) {
   EXPECT_LT(std::abs(s_clo), 0.5 * s_sym);
   clothing.clothing_distance = -0.01;
   EXPECT_THROW(fit_posture_to_scan(t, dressed_index, init, clothing), InvalidInput);
+}
+
+// E_nn's landmark pairs: on an exact scan with its own landmarks they agree with the nearest
+// neighbours, so the fit ends at least as close to the truth as without them; landmarks moved
+// off the scan draw the fitted landmark vertices towards them, the more the larger the weight.
+TEST(PostureFit, LandmarkPairsWeighInTheScanFitByTheirWeight) {
+  const RiggedTemplate& t = testing::makehuman_base_template();
+  const Posture truth = testing::random_test_posture(7, 0.2);
+  const Mesh scan = posed_scan(t, truth);
+  const ScanIndex index(scan);
+  const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
+  const Posture init =
+      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm)).posture;
+  PostureFitOptions without, with;
+  with.landmark_weight = 0.1;
+  const auto error = [&](const PostureFitResult& r) {
+    return (pose_template(t, r.posture) - scan.V).rowwise().norm().mean();
+  };
+  const auto r0 = fit_posture_to_scan(t, index, init, without, &lm);
+  const auto r1 = fit_posture_to_scan(t, index, init, with, &lm);
+  EXPECT_EQ(r0.pairs, r1.pairs);  // the landmark pairs are not counted as scan pairs
+  EXPECT_LE(error(r1), error(r0) + 1e-4) << r0.summary() << " / " << r1.summary();
+  EXPECT_LT(error(r1), 0.008) << r1.summary();
+
+  LandmarkPositions moved = lm;
+  moved.col(0).array() += 0.03;
+  double previous = 1e9;
+  for (double w : {0.0, 0.1, 10.0}) {
+    PostureFitOptions o;
+    o.landmark_weight = w;
+    const auto r = fit_posture_to_scan(t, index, init, o, &moved);
+    const double d = (landmark_positions(pose_template(t, r.posture), hm08_landmarks()) - moved)
+                         .rowwise()
+                         .norm()
+                         .mean();
+    EXPECT_LT(d, previous - 1e-3) << "weight " << w << ": " << r.summary();
+    previous = d;
+  }
+  with.landmark_weight = 11;
+  EXPECT_THROW(fit_posture_to_scan(t, index, init, with, &lm), InvalidInput);
+  with.landmark_weight = 0.1;
+  moved(2, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(fit_posture_to_scan(t, index, init, with, &moved), InvalidInput);
 }
 
 TEST(PostureFit, InitialSimilarityIsExactForASimilarityTransform) {

@@ -85,7 +85,8 @@ struct FitOptions {
   PostureFitOptions landmark_posture = lbfgs_posture_options();
   /// Step 2, E_nn, with pairs inside the scan down-weighted beyond 2 cm (clothing_distance):
   /// on dressed scans the symmetric E_nn put 3–4 cm on the height (docs/RESULTS.md, "Design
-  /// decisions"). Off for minimal clothing (`clothing`).
+  /// decisions"); off for minimal clothing (`clothing`). Given landmarks weigh in E_nn too
+  /// (landmark_weight 0.1: together a tenth of the pairs' weight).
   PostureFitOptions posture = clothing_posture_options();
   ShapeFitOptions shape;  ///< step 3
   /// false: step 3 is skipped and T_i is the posture-fitted template (posture-only tracking).
@@ -125,7 +126,7 @@ struct FitOptions {
 
   /// The paper's algorithm (§5) for comparison: its landmark potentials (node and edge weight
   /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_nn
-  /// with every pair weighing 1, E_shape with one global neighbourhood radius, E_human without
+  /// with every pair weighing 1 and no landmark pairs, E_shape with one global neighbourhood radius, E_human without
   /// the anchor, s from z, no scan term in step 4.
   static FitOptions paper();
   /// "default" or "paper"; InvalidInput naming both otherwise.

@@ -39,6 +39,14 @@ struct PostureFitOptions {
   /// posture, and its full pull inflates the root scale (DESIGN §6). Metres, in [0, 1];
   /// 0 = every pair weighs 1 (paper eq. 2).
   double clothing_distance = 0;
+  /// E_nn: the 14 landmark vertices are also pulled to the frame's landmarks (given or
+  /// predicted), together weighing this fraction of the nearest-neighbour pairs' total weight.
+  /// E_nn's pairs fix a limb only across the surface; the landmarks also fix it along it, where
+  /// the template's proportions differ from the person's (DESIGN §6). In [0, 10]; 0 = paper
+  /// eq. 2. Used only when fit_posture_to_scan is given the landmarks; the Fitter gives it the
+  /// given ones only: a predicted set is centred on the previous frames' fit, and pulling the
+  /// fit to it feeds its error back (the squat's fitted landmarks drifted from 7 to 23 mm).
+  double landmark_weight = 0;
 };
 
 struct PostureFitResult {
@@ -89,8 +97,10 @@ PostureNormalEquations posture_normal_equations(const RiggedTemplate& t,
                                                 const std::vector<double>& weights = {});
 
 /// E_nn (paper eq. 2), ICP style: every template vertex to its nearest scan vertex, pairs with
-/// incompatible normals dropped, nearest neighbours re-found each outer iteration.
+/// incompatible normals dropped, nearest neighbours re-found each outer iteration; with
+/// `landmarks` and options.landmark_weight > 0, plus the landmark pairs of E_lnd.
 PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& scan,
-                                     const Posture& init, const PostureFitOptions& options = {});
+                                     const Posture& init, const PostureFitOptions& options = {},
+                                     const LandmarkPositions* landmarks = nullptr);
 
 }  // namespace bodyshape
