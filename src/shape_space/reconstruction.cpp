@@ -246,8 +246,8 @@ ReconstructionResult reconstruct_from_coordinates(const Vertices& start,
     // throwing, and L-BFGS goes on from there. Where E_human is nearly discontinuous (a vertex
     // normal close to zero flips its frame), that spent ~30 evaluations per iteration for no
     // decrease: 8584 evaluations for 300 iterations on a full-resolution frame, against 356
-    // here, and a lower energy (docs/RESULTS.md, "Speed"). Backtracking throws, and the
-    // restart below takes over.
+    // here, and a lower energy (docs/RESULTS.md, "Design decisions", "Solvers and stopping").
+    // Backtracking throws, and the restart below takes over.
     LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
     // L-BFGS in chunks of kChunk iterations, each restarted from the best point so far. LBFGS++
     // has no callback, so this is how the iterations are counted and how a failed line search

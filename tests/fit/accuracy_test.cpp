@@ -394,7 +394,7 @@ NoiseOptions e3_noise(bool gaussian, bool outliers, bool holes, std::uint64_t se
 // Then the three corruptions at once on every frame: one more 31-frame fit, in the same test so
 // that the clean one runs once (every test is a process of its own). Without the scan filter
 // (FitOptions::scan_smoothing_iterations = 0, the paper) the Gaussian noise alone doubles the
-// error to the truth (docs/RESULTS.md, "Scan noise").
+// error to the truth (docs/RESULTS.md, "Design decisions", "Scan filter").
 TEST(FitAccuracy, SquatThirtyOneFramesTrackedWithoutDriftAndNoiseRaisesTheErrorByAtMostHalf) {
   const SquatErrors& e = clean_squat();
   print_squat("clean", e);

@@ -113,7 +113,7 @@ struct FitOptions {
   int scale_sources = 64;
   /// Taubin λ|μ pairs (mesh/smoothing.h) applied to every scan before steps 1–3; 0 = the raw
   /// scan (the paper). Scanner noise reaches every step (landmark snapping, nearest neighbours,
-  /// normals); the cost on clean scans is small (docs/RESULTS.md, "Scan noise").
+  /// normals); the cost on clean scans is small (docs/RESULTS.md, "Design decisions", "Scan filter").
   int scan_smoothing_iterations = 5;
   /// Step 4's scan term: the restricted bodies kept inside the scans (fit/inside_scan.h,
   /// DESIGN §5); weight 0 = the paper.

@@ -36,7 +36,7 @@ struct LandmarkModelOptions {
   /// is at most this (metres; 0 = on the meshes as they are, the paper's reading). Fast
   /// marching underestimates disks a few edges wide and a coarse mesh has cone points a scan
   /// lacks, so descriptors of a coarse template and of a dense scan disagree otherwise
-  /// (docs/RESULTS.md, "Landmark descriptors at scan resolution"). Scans coarser than this are
+  /// (docs/RESULTS.md, "Design decisions", "Step 1"). Scans coarser than this are
   /// subdivided the same way at prediction (LandmarkPredictionOptions::descriptor_max_edge).
   double descriptor_max_edge = 0.006;
   std::uint64_t seed = 0;

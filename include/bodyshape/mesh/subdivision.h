@@ -4,7 +4,7 @@
 // Used to measure geodesic disk areas on a coarse template as a scanner would see the smooth
 // body (landmark node potentials, paper §4.1): fast marching with linear interpolation
 // underestimates the area of disks smaller than a few edge lengths, and a piecewise-flat coarse
-// mesh has cone points that a fused scan does not (docs/RESULTS.md, "Landmark descriptors").
+// mesh has cone points that a fused scan does not (docs/RESULTS.md, "Design decisions", "Step 1").
 // Written by hand: it is 60 lines on the project's plain arrays, while the one Debian library
 // offering it (OpenMesh) would need a conversion to its half-edge mesh and back.
 #pragma once
