@@ -33,7 +33,11 @@ TempDir::~TempDir() {
 }
 
 int run_cli(const std::string& args, std::string* output) {
-  const std::string cmd = std::string("\"") + BODYSHAPE_CLI_PATH + "\" " + args + " 2>&1";
+  return run_shell(std::string("\"") + BODYSHAPE_CLI_PATH + "\" " + args, output);
+}
+
+int run_shell(const std::string& command, std::string* output) {
+  const std::string cmd = command + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) throw std::runtime_error("popen failed for: " + cmd);
   std::array<char, 4096> buf{};

@@ -30,6 +30,8 @@ class TempDir {
 /// Runs the built CLI with `args` (a shell-quoted string); returns its exit code, and its
 /// combined stdout+stderr in `output` if given.
 int run_cli(const std::string& args, std::string* output = nullptr);
+/// Runs `command` with /bin/sh; its exit code, and its stdout and stderr in `output`.
+int run_shell(const std::string& command, std::string* output = nullptr);
 
 /// A row-major sparse matrix (skinning weights, joint regressors) as a dense one, for exact
 /// comparisons.

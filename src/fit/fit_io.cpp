@@ -84,15 +84,7 @@ json solver_json(const SolverRun& s, Solver k) {
 
 SolverRun solver_from_json(const json& j) {
   SolverRun s;
-  const std::string status = j.at("status").get<std::string>();
-  bool known = false;
-  for (SolverStatus v :
-       {SolverStatus::kConverged, SolverStatus::kMaxIterations, SolverStatus::kFailed})
-    if (status == to_string(v)) {
-      s.status = v;
-      known = true;
-    }
-  if (!known) throw std::runtime_error("unknown solver status '" + status + "'");
+  s.status = parse_solver_status(j.at("status").get<std::string>());
   s.iterations = j.at("iterations").get<int>();
   s.initial_energy = j.at("initial_energy").get<double>();
   s.final_energy = j.at("final_energy").get<double>();

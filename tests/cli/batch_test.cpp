@@ -34,6 +34,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::proxy_test_model;
 using testing::run_cli;
+using testing::run_shell;
 using testing::TempDir;
 
 bool mentions(const std::string& text, const std::string& word) {
@@ -338,19 +339,6 @@ TEST(BatchCli, ReRunSkipsFinishedFitsAndResumesAnInterruptedOne) {
   expect_summary_matches_result(out, "one", "skipped-finished");
   expect_summary_matches_result(out, "two", "skipped-finished");
   for (const fs::path& p : kept) EXPECT_EQ(fs::last_write_time(p), old) << p;
-}
-
-// Runs `command` with /bin/sh; its exit code, and its stdout+stderr in `output`.
-int run_shell(const std::string& command, std::string* output) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return -1;
-  std::array<char, 4096> buf{};
-  std::string out;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  if (output) *output = out;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 std::string quoted(const fs::path& p) {

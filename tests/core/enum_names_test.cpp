@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "bodyshape/core/status.h"
 #include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/pipeline.h"
 #include "bodyshape/synth/scan_set.h"
@@ -20,6 +21,10 @@ TEST(EnumNames, EveryParsedNameRoundTrips) {
     EXPECT_EQ(parse_fit_mode(to_string(m)), m) << to_string(m);
   for (WeightsMethod m : {WeightsMethod::kAssets, WeightsMethod::kBoneHeat})
     EXPECT_EQ(parse_weights_method(to_string(m)), m) << to_string(m);
+  for (SolverStatus s :
+       {SolverStatus::kConverged, SolverStatus::kMaxIterations, SolverStatus::kFailed})
+    EXPECT_EQ(parse_solver_status(to_string(s)), s) << to_string(s);
+  EXPECT_THROW(parse_solver_status("done"), InvalidInput);
 }
 
 enum class Colour { kRed, kGreen, kBlue, kUnnamed };

@@ -13,11 +13,18 @@ enum class SolverStatus {
   kFailed,         ///< the solver broke down (line search failure, non-finite energy)
 };
 
+inline constexpr EnumNames<SolverStatus, 3> kSolverStatusNames{
+    {{SolverStatus::kConverged, "converged"},
+     {SolverStatus::kMaxIterations, "max_iterations"},
+     {SolverStatus::kFailed, "failed"}}};
+
 inline const char* to_string(SolverStatus s) {
-  constexpr EnumNames<SolverStatus, 3> names{{{SolverStatus::kConverged, "converged"},
-                                              {SolverStatus::kMaxIterations, "max_iterations"},
-                                              {SolverStatus::kFailed, "failed"}}};
-  return enum_name(names, s);
+  return enum_name(kSolverStatusNames, s);
+}
+
+/// "converged", "max_iterations" or "failed"; InvalidInput naming them otherwise.
+inline SolverStatus parse_solver_status(std::string_view name) {
+  return parse_enum(kSolverStatusNames, name, "solver status");
 }
 
 /// Which solver minimises a least-squares energy of the posture (E_lnd, E_nn). The paper
