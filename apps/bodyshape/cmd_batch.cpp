@@ -130,6 +130,14 @@ int saved_frames(const fs::path& folder) {
   return n;
 }
 
+// A failed entry's row: our errors as they are, anything else as an internal error.
+void mark_failed(SummaryRow& row, const std::exception& err) {
+  const bool ours = dynamic_cast<const Error*>(&err) != nullptr;
+  row.status = "failed";
+  row.error = (ours ? "" : "internal error: ") + std::string(err.what());
+  row.measurements = row.flags = nullptr;
+}
+
 // Runs one entry as the batch does: a finished fit is skipped, an interrupted one resumed, a bad
 // entry or a failed fit recorded in the row. `tag` starts the progress lines.
 SummaryRow run_entry(const BatchEntry& e, const fs::path& out, const std::string& tag, bool quiet,
@@ -166,10 +174,7 @@ SummaryRow run_entry(const BatchEntry& e, const fs::path& out, const std::string
       row.status = "done";
     }
   } catch (const std::exception& err) {
-    const bool ours = dynamic_cast<const Error*>(&err) != nullptr;
-    row.status = "failed";
-    row.error = (ours ? "" : "internal error: ") + std::string(err.what());
-    row.measurements = row.flags = nullptr;
+    mark_failed(row, err);
   }
   row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (row.status == "failed")
@@ -211,10 +216,7 @@ SummaryRow row_from_folder(const BatchEntry& e, const fs::path& out) {
                   slurm_files(out).logs.string() + "/)");
     }
   } catch (const std::exception& err) {
-    const bool ours = dynamic_cast<const Error*>(&err) != nullptr;
-    row.status = "failed";
-    row.error = (ours ? "" : "internal error: ") + std::string(err.what());
-    row.measurements = row.flags = nullptr;
+    mark_failed(row, err);
   }
   return row;
 }
