@@ -15,6 +15,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
+#include "text_util.h"
 
 namespace bodyshape::cli {
 namespace {
@@ -27,12 +28,6 @@ const std::vector<std::string> kRequired = {"id", "mode", "scans", "landmarks", 
 const std::vector<std::string> kOptional = {"method",  "preset",         "clothing",
                                             "weights", "scan_smoothing", "max_landmark_distance",
                                             "no_shape"};
-
-std::string trim(const std::string& s) {
-  const size_t b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
-}
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;

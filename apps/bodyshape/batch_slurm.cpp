@@ -16,6 +16,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/atomic_file.h"
+#include "text_util.h"
 
 extern char** environ;
 
@@ -24,12 +25,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string trim(const std::string& s) {
-  const size_t b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
-}
 
 // A script line cannot hold a line break, so neither can a path written into one.
 const std::string& one_line(const std::string& s, const std::string& what) {

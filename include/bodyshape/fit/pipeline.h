@@ -113,7 +113,8 @@ struct FitOptions {
   int scale_sources = 64;
   /// Taubin λ|μ pairs (mesh/smoothing.h) applied to every scan before steps 1–3; 0 = the raw
   /// scan (the paper). Scanner noise reaches every step (landmark snapping, nearest neighbours,
-  /// normals); the cost on clean scans is small (docs/RESULTS.md, "Design decisions", "Scan filter").
+  /// normals); the cost on clean scans is small (docs/RESULTS.md, "Design decisions", "Scan
+  /// filter").
   int scan_smoothing_iterations = 5;
   /// Step 4's scan term: the restricted bodies kept inside the scans (fit/inside_scan.h,
   /// DESIGN §5); weight 0 = the paper.
@@ -126,8 +127,8 @@ struct FitOptions {
 
   /// The paper's algorithm (§5) for comparison: its landmark potentials (node and edge weight
   /// 1, no motion prior) with label sets centred on the previous predictions, raw scans, E_nn
-  /// with every pair weighing 1 and no landmark pairs, E_shape with one global neighbourhood radius, E_human without
-  /// the anchor, s from z, no scan term in step 4.
+  /// with every pair weighing 1 and no landmark pairs, E_shape with one global neighbourhood
+  /// radius, E_human without the anchor, s from z, no scan term in step 4.
   static FitOptions paper();
   /// "default" or "paper"; InvalidInput naming both otherwise.
   static FitOptions preset(const std::string& name);

@@ -39,8 +39,8 @@ struct PostureFitOptions {
   /// posture, and its full pull inflates the root scale (DESIGN §6). Metres, in [0, 1];
   /// 0 = every pair weighs 1 (paper eq. 2).
   double clothing_distance = 0;
-  /// E_nn: the 14 landmark vertices are also pulled to the frame's landmarks (given or
-  /// predicted), together weighing this fraction of the nearest-neighbour pairs' total weight.
+  /// E_nn: the 14 landmark vertices are also pulled to the frame's landmarks, together
+  /// weighing this fraction of the nearest-neighbour pairs' total weight.
   /// E_nn's pairs fix a limb only across the surface; the landmarks also fix it along it, where
   /// the template's proportions differ from the person's (DESIGN §6). In [0, 10]; 0 = paper
   /// eq. 2. Used only when fit_posture_to_scan is given the landmarks; the Fitter gives it the
