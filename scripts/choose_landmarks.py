@@ -70,9 +70,17 @@ for side, sgn in (("l", 1), ("r", -1)):
     j = head(f"upperarm01.{S}")
     cand = [i for i in on_body if abs(V[i][0] - (j[0] + sgn * 0.1)) < 0.15 and abs(V[i][2] - j[2]) < 0.6]
     L[f"acromion_{side}"] = argmax(cand, key=lambda i: V[i][1])
-    # elbow (olecranon): the most posterior vertex (−z) within 0.7 dm of the elbow joint.
-    e = head(f"lowerarm01.{S}")
-    L[f"elbow_{side}"] = argmin(near(e, 0.7), key=lambda i: V[i][2])
+    # elbow (olecranon, the tip of the ulna behind the joint): the ring of vertices around the
+    # elbow joint (within 1 cm along the arm's axis, the mean of the upper arm's and the forearm's
+    # directions) and the one furthest in the direction of -z made perpendicular to that axis. The
+    # most posterior vertex of a ball around the joint lies up the back of the upper arm instead.
+    e, s0, w0 = head(f"lowerarm01.{S}"), head(f"upperarm01.{S}"), head(f"wrist.{S}")
+    def unit(v): n = math.sqrt(sum(c * c for c in v)); return [c / n for c in v]
+    ax = unit([a - b for a, b in zip(unit([e[k] - s0[k] for k in range(3)]),
+                                     [-c for c in unit([w0[k] - e[k] for k in range(3)])])])
+    back = unit([(-1.0 if k == 2 else 0.0) + ax[2] * ax[k] for k in range(3)])
+    ring = [i for i in near(e, 0.8) if abs(sum((V[i][k] - e[k]) * ax[k] for k in range(3))) < 0.1]
+    L[f"elbow_{side}"] = argmax(ring, key=lambda i: sum((V[i][k] - e[k]) * back[k] for k in range(3)))
     # wrist (ulnar styloid): the forearm points forward in the MakeHuman rest pose, so take the
     # ring of vertices around the wrist joint (within 1 cm along the forearm axis) and the one
     # furthest in the direction of -z made perpendicular to the axis (the dorsal-ulnar side).
@@ -85,9 +93,12 @@ for side, sgn in (("l", 1), ("r", -1)):
     # knee (front of the patella): the most anterior vertex within 0.9 dm of the knee joint.
     k = head(f"lowerleg01.{S}")
     L[f"knee_{side}"] = argmax(near(k, 0.9), key=lambda i: V[i][2])
-    # ankle (lateral malleolus): the most lateral vertex within 0.6 dm of the ankle joint.
+    # ankle (lateral malleolus): the most lateral vertex within 1 cm of the ankle joint's height
+    # (and 8 cm of the joint). The most lateral vertex of a ball around the joint lies on the side
+    # of the foot, 3 cm above the sole.
     a = head(f"foot.{S}")
-    L[f"ankle_{side}"] = argmax(near(a, 0.6), key=lambda i: sgn * V[i][0])
+    L[f"ankle_{side}"] = argmax([i for i in near(a, 0.8) if abs(V[i][1] - a[1]) < 0.1],
+                                key=lambda i: sgn * V[i][0])
 
 # --- Measurement levels (DESIGN §10): fixed template vertices whose height defines the plane.
 # Torso = vertices whose dominant weight belongs to a MakeHuman bone that collapses to lower_back

@@ -21,6 +21,7 @@
 #include "bodyshape/fit/pipeline.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
+#include "bodyshape/landmarks/landmarks.h"
 #include "bodyshape/model/model.h"
 #include "bodyshape/model/sscape_model.h"
 #include "bodyshape/synth/database.h"
@@ -280,6 +281,11 @@ class Context {
           {"seed", options.seeds.database}}},
         {"train_subjects", subjects},
         {"canonical_landmarks", sizes.canonical_landmarks},
+        {"template_landmarks",
+         {{"vertices", hm08_landmarks().vertex},
+          {"levels",
+           {hm08_landmarks().chest_level, hm08_landmarks().waist_level,
+            hm08_landmarks().hip_level}}}},
         {"variance_kept",
          {{"ours", TrainOptions{}.variance_kept}, {"sscape", SscapeTrainOptions{}.variance_kept}}},
         {"bodyshape_version", BODYSHAPE_VERSION}};

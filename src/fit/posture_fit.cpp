@@ -47,6 +47,9 @@ struct PointProblem {
   const std::vector<int>& vertices;
   const Vertices& targets;
   const std::vector<double>& weights;
+  // A prior Σ_i μ_i (x_i − c_i)² on the parameters (μ = 0: none).
+  PostureVector prior_weight = PostureVector::Zero();
+  PostureVector prior_centre = PostureVector::Zero();
 
   int num_residuals() const { return 3 * static_cast<int>(vertices.size()); }
   Eigen::Index num_points() const { return static_cast<Eigen::Index>(vertices.size()); }
@@ -79,7 +82,7 @@ struct PointProblem {
     }
     double e = 0;
     for (double v : part) e += v;
-    return e;
+    return e + (prior_weight.array() * (x - prior_centre).array().square()).sum();
   }
 
   // The normal equations at x: H = JᵀJ (55 × 55, only if `H`), g = Jᵀr; returns ‖r‖².
@@ -224,7 +227,9 @@ struct PointProblem {
       if (H) *H += Hp[blk];
     }
     if (H) *H = H->selfadjointView<Eigen::Lower>();
-    return e;
+    g.array() += prior_weight.array() * (x - prior_centre).array();
+    if (H) H->diagonal() += prior_weight;
+    return e + (prior_weight.array() * (x - prior_centre).array().square()).sum();
   }
 };
 
@@ -340,6 +345,18 @@ PostureFitResult finish(PostureFitResult r, Clock::time_point t0) {
   return r;
 }
 
+// Solves `problem` from `init` (fit_posture_to_points, fit_posture_to_landmarks).
+PostureFitResult solve_from(const PointProblem& problem, const Posture& init,
+                            const PostureFitOptions& options, Clock::time_point t0) {
+  PostureVector x = to_vector(init);
+  PostureFitResult result;
+  result.initial_energy = energy(problem, x);
+  solve(problem, x, options, options.max_iterations, result);
+  result.posture = from_vector(x);
+  result.final_energy = energy(problem, x);
+  return finish(result, t0);
+}
+
 }  // namespace
 
 std::string PostureFitResult::summary() const {
@@ -410,21 +427,23 @@ PostureFitResult fit_posture_to_points(const RiggedTemplate& t, const std::vecto
                                        const std::vector<double>& weights) {
   const auto t0 = Clock::now();
   check_point_problem(t, vertices, targets, weights);
-  PointProblem problem{t, vertices, targets, weights};
-  PostureVector x = to_vector(init);
-  PostureFitResult result;
-  result.initial_energy = energy(problem, x);
-  solve(problem, x, options, options.max_iterations, result);
-  result.posture = from_vector(x);
-  result.final_energy = energy(problem, x);
-  return finish(result, t0);
+  return solve_from(PointProblem{t, vertices, targets, weights}, init, options, t0);
 }
 
 PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const LandmarkPositions& target,
                                           const Posture& init, const PostureFitOptions& options) {
+  const auto t0 = Clock::now();
+  if (!(options.rotation_prior >= 0 && options.rotation_prior <= 1))
+    throw InvalidInput("fit_posture_to_landmarks: rotation_prior must be in [0, 1] m²/rad²");
   std::vector<int> verts(t.landmark_vertex.begin(), t.landmark_vertex.end());
-  Vertices targets = target;
-  return fit_posture_to_points(t, verts, targets, init, options);
+  const Vertices targets = target;
+  const std::vector<double> no_weights;
+  check_point_problem(t, verts, targets, no_weights);
+  PointProblem problem{t, verts, targets, no_weights};
+  problem.prior_centre = to_vector(init);
+  problem.prior_weight.tail<kNumPostureParams - rotation_param_index(1)>().setConstant(
+      options.rotation_prior);
+  return solve_from(problem, init, options, t0);
 }
 
 PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& scan,

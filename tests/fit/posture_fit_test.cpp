@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -67,6 +69,40 @@ TEST(PostureFit, LandmarksThenScanFitAPosedBody) {
   const double err_nn = (pose_template(t, r_nn.posture) - scan.V).rowwise().norm().mean();
   EXPECT_LT(err_nn, err_lnd) << r_nn.summary();
   EXPECT_LT(err_nn, 0.008) << r_nn.summary();
+}
+
+// E_lnd's rotation prior: the 14 landmarks leave the feet (one landmark 4 cm from the ankle
+// joint) and the bones' twists nearly free. Without the prior, E_lnd turns them by radians to
+// absorb the other landmarks' misfit, and E_nn does not recover on some postures; with it, the
+// feet stay near their start and E_nn reaches the exact posture on every one.
+TEST(PostureFit, RotationPriorHoldsTheBonesTheLandmarksLeaveFree) {
+  const RiggedTemplate& t = testing::makehuman_base_template();
+  PostureFitOptions free_bones;
+  free_bones.rotation_prior = 0;
+  double foot_free = 0, foot_held = 0, worst_held = 0;
+  for (unsigned seed : {3u, 5u, 11u, 13u}) {
+    const Mesh scan = posed_scan(t, testing::random_test_posture(seed, 0.2));
+    const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
+    const Posture init = initial_posture_from_landmarks(t, lm);
+    const Posture held = fit_posture_to_landmarks(t, lm, init).posture;
+    const Posture free = fit_posture_to_landmarks(t, lm, init, free_bones).posture;
+    for (int b : {bone::kFootL, bone::kFootR}) {
+      foot_held = std::max(foot_held, (held.rotation[size_t(b)] - init.rotation[size_t(b)]).norm());
+      foot_free = std::max(foot_free, (free.rotation[size_t(b)] - init.rotation[size_t(b)]).norm());
+    }
+    const ScanIndex index(scan);
+    const Posture nn = fit_posture_to_scan(t, index, held).posture;
+    worst_held = std::max(worst_held, (pose_template(t, nn) - scan.V).rowwise().norm().mean());
+  }
+  EXPECT_LT(foot_held, 0.5);
+  EXPECT_GT(foot_free, 2 * foot_held);
+  EXPECT_LT(worst_held, 0.003);
+  const LandmarkPositions lm = landmark_positions(t.V, hm08_landmarks());
+  for (double bad : {-1e-3, 2.0, std::nan("")}) {
+    PostureFitOptions o;
+    o.rotation_prior = bad;
+    EXPECT_THROW(fit_posture_to_landmarks(t, lm, Posture{}, o), InvalidInput) << bad;
+  }
 }
 
 // Clothes lie outside the body: a scan whose lower body is covered by a garment 3 cm thick

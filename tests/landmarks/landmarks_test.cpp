@@ -9,6 +9,7 @@
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/synth/makehuman.h"
+#include "skeleton/makehuman_fixture.h"
 #include "test_util.h"
 
 namespace bodyshape {
@@ -65,6 +66,60 @@ TEST(Landmarks, Hm08LandmarksAreOnTheBodyAndMirrorLeftRight) {
   EXPECT_LT(hip, waist);
   EXPECT_LT(waist, chest);
   EXPECT_LT(chest, P(1, 1));
+}
+
+// Each landmark against its anatomical definition (docs/LANDMARKS.md) relative to the joints
+// of the 17-bone skeleton on the neutral base body (metres; Y up, facing +Z, the left at +X).
+TEST(Landmarks, Hm08LandmarksSitWhereTheirAnatomySays) {
+  const testing::MakeHumanData& mh = testing::makehuman_data();
+  const LandmarkPositions P = landmark_positions(mh.V, hm08_landmarks());
+  const auto J = [&](int j) -> Eigen::Vector3d { return mh.skeleton.joints.row(j).transpose(); };
+  const auto L = [&](int k) -> Eigen::Vector3d { return P.row(k).transpose(); };
+  const double top = mh.V.topRows(testing::kBodyVertices).col(1).maxCoeff();
+  EXPECT_NEAR(L(0).y(), top, 1e-9) << "head_top: the highest point of the skull";
+  // Suprasternale: the front of the base of the neck, near the shoulders joint's level.
+  EXPECT_LT(std::abs(L(1).y() - J(joint::kShoulders).y()), 0.03);
+  EXPECT_GT(L(1).z() - J(joint::kShoulders).z(), 0.03);
+  // Omphalion: on the belly, between the hips and the shoulders.
+  EXPECT_GT(L(2).y(), J(joint::kHips).y());
+  EXPECT_LT(L(2).y(), L(1).y());
+  EXPECT_GT(L(2).z() - J(joint::kHips).z(), 0.08);
+  // Crotch: below the hip joints, between them front to back.
+  EXPECT_LT(L(3).y(), J(joint::kThighL).y());
+  EXPECT_LT(std::abs(L(3).z() - J(joint::kThighL).z()), 0.03);
+  for (int side = 0; side < 2; ++side) {
+    const double sgn = side == 0 ? 1 : -1;
+    const int sh = side == 0 ? joint::kShoulderL : joint::kShoulderR;
+    const int el = side == 0 ? joint::kElbowL : joint::kElbowR;
+    const int ha = side == 0 ? joint::kHandL : joint::kHandR;
+    const int kn = side == 0 ? joint::kKneeL : joint::kKneeR;
+    const int an = side == 0 ? joint::kAnkleL : joint::kAnkleR;
+    const std::string s = side == 0 ? "_l" : "_r";
+    // Acromion: the lateral tip of the shoulder, on top of the shoulder joint.
+    const Eigen::Vector3d acromion = L(4 + side) - J(sh);
+    EXPECT_GT(acromion.y(), 0.02) << "acromion" << s;
+    EXPECT_LT(acromion.y(), 0.06) << "acromion" << s;
+    EXPECT_LT(Eigen::Vector2d(acromion.x(), acromion.z()).norm(), 0.04) << "acromion" << s;
+    // Olecranon: at the elbow joint's level along the arm, behind the joint.
+    const Eigen::Vector3d axis =
+        ((J(el) - J(sh)).normalized() + (J(ha) - J(el)).normalized()).normalized();
+    const Eigen::Vector3d elbow = L(6 + side) - J(el);
+    EXPECT_LT(std::abs(elbow.dot(axis)), 0.02) << "elbow" << s;
+    EXPECT_LT(elbow.z(), -0.015) << "elbow" << s;
+    // Ulnar styloid: at the wrist joint's level along the forearm, on its surface.
+    const Eigen::Vector3d wrist = L(8 + side) - J(ha);
+    EXPECT_LT(std::abs(wrist.dot((J(ha) - J(el)).normalized())), 0.02) << "wrist" << s;
+    EXPECT_LT(wrist.norm(), 0.04) << "wrist" << s;
+    // Patella: in front of the knee joint, near its level.
+    const Eigen::Vector3d knee = L(10 + side) - J(kn);
+    EXPECT_LT(std::abs(knee.y()), 0.04) << "knee" << s;
+    EXPECT_GT(knee.z(), 0.03) << "knee" << s;
+    // Lateral malleolus: at the ankle joint's height, on its outer side, not on the foot.
+    const Eigen::Vector3d ankle = L(12 + side) - J(an);
+    EXPECT_LT(std::abs(ankle.y()), 0.02) << "ankle" << s;
+    EXPECT_GT(sgn * ankle.x(), 0.02) << "ankle" << s;
+    EXPECT_LT(std::abs(ankle.z()), 0.03) << "ankle" << s;
+  }
 }
 
 TEST(Landmarks, FileRoundTripIsExactAndUnitsConvert) {

@@ -47,6 +47,12 @@ struct PostureFitOptions {
   /// given ones only: a predicted set is centred on the previous frames' fit, and pulling the
   /// fit to it feeds its error back (the squat's fitted landmarks drifted from 7 to 23 mm).
   double landmark_weight = 0;
+  /// E_lnd: + μ Σ_b ‖r_b − r_b^(init)‖² over the 16 bone rotations (not the root), with μ this
+  /// (m² per rad²). 14 landmarks leave bones' twists, and the feet, whose one landmark (the
+  /// lateral malleolus) sits 4 cm from the ankle joint, nearly free: without the prior E_lnd spun
+  /// them by radians to absorb the other landmarks' misfit, a start E_nn did not recover from
+  /// (DESIGN §6). In [0, 1]; 0 = paper eq. 1.
+  double rotation_prior = 1e-3;
 };
 
 struct PostureFitResult {
@@ -70,7 +76,8 @@ struct PostureFitResult {
 /// transform with every bone rotation zero.
 Posture initial_posture_from_landmarks(const RiggedTemplate& t, const LandmarkPositions& target);
 
-/// E_lnd (paper eq. 1): Σ_j ‖Σ_k w_jk B_k l_j^(T) − l_j^(F)‖² over the 14 landmarks.
+/// E_lnd (paper eq. 1): Σ_j ‖Σ_k w_jk B_k l_j^(T) − l_j^(F)‖² over the 14 landmarks, plus
+/// options.rotation_prior's pull of the bone rotations to those of `init`.
 PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const LandmarkPositions& target,
                                           const Posture& init,
                                           const PostureFitOptions& options = {});
