@@ -601,6 +601,19 @@ def render_budget(ctx):
                     "", table(["row", "vertex error, mean / 95 %", "height", "chest", "waist",
                                "hip"], trs), ""]
         # (each garment's rows are in budget.csv)
+        parts = [q for q in ("head", "torso", "upper_arm", "forearm", "hand", "thigh", "shin",
+                             "foot")
+                 if all(q in rows.get(p, {}).get(n, {}).get("vertex_error_by_part_mm", {})
+                        for p in shown for n in ("pipeline", "sscape pipeline"))]
+        if parts:
+            def part(pop, row, q):
+                return rows[pop][row]["vertex_error_by_part_mm"][q].get("mean")
+            trs = [[q.replace("_", " ")] + ["%s / %s" % (f1(part(p, "pipeline", q)),
+                                                         f1(part(p, "sscape pipeline", q)))
+                                            for p in shown] for q in parts]
+            out += ["Vertex error per body part (the distance of each result vertex to its "
+                    "true vertex, mean, mm; pipeline rows, ours / S-SCAPE):", "",
+                    table(["part"] + shown, trs), ""]
     else:
         flat = []
         flatten((), m.get("headline", {}), flat)

@@ -1,10 +1,12 @@
 // The error budget (eval.h, run_budget): the truth substituted for one step's output at a time,
 // cumulatively, on held-out subjects of four populations.
+#include <array>
 #include <numeric>
 
 #include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/posture_fit.h"
 #include "bodyshape/fit/unpose.h"
+#include "bodyshape/skeleton/rigged_template.h"
 #include "bodyshape/skeleton/skinning.h"
 #include "bodyshape/sscape/sscape.h"
 #include "context.h"
@@ -73,9 +75,17 @@ std::vector<double> centred_mm(const Vertices& a, const Vertices& b) {
   return to_truth_mm(a.rowwise() + shift, b);
 }
 
-json row_json(const Row& r) {
+// `r.vertex_mm` holds whole bodies in the template's vertex order, so entry i is vertex
+// i mod #V, of part parts[i mod #V].
+json row_json(const Row& r, const std::vector<BodyPart>& parts) {
   json j = {{"vertex_error_mm", to_json(sample_stats(r.vertex_mm))},
             {"subjects", r.measurement_mm.size()}};
+  std::array<std::vector<double>, kNumBodyParts> by_part;
+  for (size_t i = 0; i < r.vertex_mm.size(); ++i)
+    by_part[size_t(parts[i % parts.size()])].push_back(r.vertex_mm[i]);
+  for (int q = 0; q < kNumBodyParts; ++q)
+    j["vertex_error_by_part_mm"][std::string(kBodyPartNames[size_t(q)])] =
+        to_json(sample_stats(by_part[size_t(q)]));
   for (int q = 0; q < 4; ++q) {
     std::vector<double> e, a;
     for (const auto& m : r.measurement_mm) {
@@ -99,6 +109,7 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
   const LaplaceTopology topo = model.laplace_topology();
   const int S = c.sizes.test_subjects, K = c.sizes.test_postures;
   if (K < 1) throw InvalidInput("eval budget: postures per subject must be at least 1");
+  const std::vector<BodyPart> parts = body_parts(rigged);
   std::vector<int> all_vertices(static_cast<size_t>(rigged.V.rows()));
   std::iota(all_vertices.begin(), all_vertices.end(), 0);
 
@@ -261,9 +272,11 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
     summary_csv << ',' << kMeasure[q] << "_mean_mm," << kMeasure[q] << "_sd_mm," << kMeasure[q]
                 << "_abs_mm";
   summary_csv << '\n';
+  std::ostringstream parts_csv;
+  parts_csv << "population,row,part,vertex_mean_mm,vertex_p95_mm\n";
   const auto add = [&](const std::string& pop, const std::array<Row, kNumRows>& r) {
     for (int row = 0; row < kNumRows; ++row) {
-      const json j = row_json(r[size_t(row)]);
+      const json j = row_json(r[size_t(row)], parts);
       table[pop][kRows[row]] = j;
       summary_csv << pop << ',' << kRows[row] << ',' << fmt(j["vertex_error_mm"]["mean"]) << ','
                   << fmt(j["vertex_error_mm"]["p95"]);
@@ -272,6 +285,11 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
                     << fmt(j["measurement_error_mm"][kMeasure[q]]["sd"]) << ','
                     << fmt(j["measurement_abs_error_mm"][kMeasure[q]]["mean"]);
       summary_csv << '\n';
+      for (int q = 0; q < kNumBodyParts; ++q) {
+        const json& e = j["vertex_error_by_part_mm"][std::string(kBodyPartNames[size_t(q)])];
+        parts_csv << pop << ',' << kRows[row] << ',' << kBodyPartNames[size_t(q)] << ','
+                  << fmt(e["mean"]) << ',' << fmt(e["p95"]) << '\n';
+      }
     }
   };
   std::array<Row, kNumRows> dressed;
@@ -301,6 +319,7 @@ EvalResult run_budget(const BodyFactory& factory, const EvalOptions& options) {
   c.metrics["headline"] = headline;
   c.metrics["row_names"] = std::vector<std::string>(std::begin(kRows), std::end(kRows));
   c.write_csv("budget.csv", summary_csv.str());
+  c.write_csv("budget_parts.csv", parts_csv.str());
   c.metrics["protocol"] =
       "both methods trained on all database subjects; per population (bare, two casual suits, a "
       "loose suit) held-out subjects scanned in " +

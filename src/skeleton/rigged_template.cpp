@@ -37,6 +37,63 @@ void RiggedTemplate::validate() const {
   }
 }
 
+const std::array<std::string_view, kNumBodyParts> kBodyPartNames = {
+    "head", "torso", "upper_arm", "forearm", "hand", "thigh", "shin", "foot"};
+
+std::vector<BodyPart> body_parts(const RiggedTemplate& t) {
+  std::array<BodyPart, kNumBones> of_bone{};
+  for (int b = 0; b < kNumBones; ++b) {
+    switch (b) {
+      case bone::kHead:
+        of_bone[size_t(b)] = BodyPart::kHead;
+        break;
+      case bone::kUpperarmL:
+      case bone::kUpperarmR:
+        of_bone[size_t(b)] = BodyPart::kUpperArm;
+        break;
+      case bone::kForearmL:
+      case bone::kForearmR:
+        of_bone[size_t(b)] = BodyPart::kForearm;
+        break;
+      case bone::kThighL:
+      case bone::kThighR:
+        of_bone[size_t(b)] = BodyPart::kThigh;
+        break;
+      case bone::kShinL:
+      case bone::kShinR:
+        of_bone[size_t(b)] = BodyPart::kShin;
+        break;
+      case bone::kFootL:
+      case bone::kFootR:
+        of_bone[size_t(b)] = BodyPart::kFoot;
+        break;
+      default:
+        of_bone[size_t(b)] = BodyPart::kTorso;
+    }
+  }
+  const auto joint = [&](int j) -> Eigen::Vector3d { return t.skeleton.joints.row(j).transpose(); };
+  std::vector<BodyPart> part(static_cast<size_t>(t.V.rows()), BodyPart::kTorso);
+  for (Eigen::Index v = 0; v < t.V.rows(); ++v) {
+    int best = bone::kLowerBack;
+    double w = -1;
+    for (SkinWeights::InnerIterator it(t.weights, v); it; ++it) {
+      if (it.value() > w) {
+        w = it.value();
+        best = static_cast<int>(it.col());
+      }
+    }
+    BodyPart p = of_bone[size_t(best)];
+    if (p == BodyPart::kForearm) {
+      const bool left = best == bone::kForearmL;
+      const Eigen::Vector3d hand = joint(left ? joint::kHandL : joint::kHandR);
+      const Eigen::Vector3d axis = hand - joint(left ? joint::kElbowL : joint::kElbowR);
+      if ((t.V.row(v).transpose() - hand).dot(axis) > 0) p = BodyPart::kHand;
+    }
+    part[size_t(v)] = p;
+  }
+  return part;
+}
+
 Vertices pose_template(const RiggedTemplate& t, const Posture& posture) {
   return skin_vertices(t.V, t.weights, bone_transforms(t.skeleton, posture));
 }
