@@ -15,7 +15,8 @@ namespace {
 
 const CommandRegistrar kEval(950, [](CLI::App& app) {
   struct Args {
-    std::string experiment, out, assets, resolution = "proxy:female1605", model_cache;
+    std::string experiment, out, assets, resolution = "proxy:female1605", model_cache,
+                                         skinning = "lbs";
     bool quick = false;
     EvalSizes sizes;
     std::uint64_t draw = 0;
@@ -33,6 +34,11 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
   cmd->add_option("--resolution", a->resolution,
                   "Template topology of both methods: proxy:NAME or full (slower)")
       ->capture_default_str();
+  cmd->add_option("--skinning", a->skinning,
+                  "How the generated bodies are posed: lbs (linear blend skinning, the methods' "
+                  "own posture model) or dqs (dual quaternion skinning, which neither assumes)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"lbs", "dqs"}));
   cmd->add_option("--model-cache", a->model_cache,
                   "Reuse trained models from this folder across runs (default: train into "
                   "OUT/models)");
@@ -79,6 +85,7 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
     o.out = a->out;
     o.quick = a->quick;
     o.resolution = a->resolution;
+    o.skinning = parse_enum(kSkinningNames, a->skinning, "skinning");
     o.sizes = a->sizes;
     o.model_cache = a->model_cache;
     for (std::uint64_t* seed :

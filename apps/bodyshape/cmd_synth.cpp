@@ -48,7 +48,7 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
 
   struct Args {
     DatabaseOptions db;
-    std::string out, assets;
+    std::string out, assets, skinning = "lbs";
   };
   auto a = std::make_shared<Args>();
   auto* db = synth->add_subcommand(
@@ -76,6 +76,11 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
         "Share of non-standard postures drawn at random within joint limits (the rest: CC0 poses)")
       ->capture_default_str()
       ->check(finite_range(0.0, 1.0));
+  db->add_option("--skinning", a->skinning,
+                 "How the bodies are posed: lbs (linear blend skinning, MakeHuman's) or dqs "
+                 "(dual quaternion skinning)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"lbs", "dqs"}));
   db->add_option("--assets", a->assets,
                  "MakeHuman assets folder (default: search, see `bodyshape assets`)");
   db->callback([a] {
@@ -83,6 +88,7 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
     ao.dir = a->assets;
     const BodyFactory factory(assets_dir(ao));
     a->db.out = a->out;
+    a->db.skinning = parse_enum(kSkinningNames, a->skinning, "skinning");
     std::uintmax_t meshes = 0, vertices = 0;
     const std::uintmax_t bytes = database_bytes(factory, a->db, &meshes, &vertices);
     require_free_space(a->out, bytes,
@@ -107,7 +113,7 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
   // Options shared by `synth scan` and `synth sequence`.
   struct ScanArgs {
     ScanSetOptions o;
-    std::string out, assets, motion = "squat";
+    std::string out, assets, motion = "squat", skinning = "lbs";
     int count = 1, frames = 31;
     double voxel = 0.005;
   };
@@ -127,6 +133,11 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
     c->add_option("--voxel", s.voxel, "Scanner resolution (TSDF voxel size), metres")
         ->capture_default_str()
         ->check(finite_range(0.001, 0.05));
+    c->add_option("--skinning", s.skinning,
+                  "How the body and its garments are posed: lbs (linear blend skinning, "
+                  "MakeHuman's) or dqs (dual quaternion skinning)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"lbs", "dqs"}));
     c->add_option("--assets", s.assets, "MakeHuman assets folder (default: search)");
   };
   auto run_scan = [](ScanArgs& s, bool sequence) {
@@ -134,6 +145,7 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
     ao.dir = s.assets;
     const BodyFactory factory(assets_dir(ao));
     s.o.out = s.out;
+    s.o.skinning = parse_enum(kSkinningNames, s.skinning, "skinning");
     s.o.scanner.voxel_size = s.voxel;
     std::unique_ptr<Progress> bar;
     s.o.progress = [&](int done, int total) {

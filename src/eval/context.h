@@ -223,6 +223,7 @@ class Context {
     metrics["options"] = {
         {"quick", o.quick},
         {"resolution", o.resolution},
+        {"skinning", enum_name(kSkinningNames, o.skinning)},
         {"sizes", sizes_json(sizes)},
         {"seeds", seeds_json(o.seeds)},
         {"inside_tolerance_m", o.inside_tolerance},
@@ -263,6 +264,7 @@ class Context {
       d.postures = sizes.database_postures;
       d.seed = options.seeds.database;
       d.resolution = options.resolution;
+      d.skinning = options.skinning;
       d.progress = [&](int done, int total) { progress("database", done, total); };
       generate_database(factory, d);
       db_ = read_database(d.out);
@@ -278,6 +280,7 @@ class Context {
         {"database",
          {{"subjects", sizes.database_subjects},
           {"postures", sizes.database_postures},
+          {"skinning", enum_name(kSkinningNames, options.skinning)},
           {"seed", options.seeds.database}}},
         {"train_subjects", subjects},
         {"canonical_landmarks", sizes.canonical_landmarks},
@@ -444,6 +447,7 @@ inline ScanSetOptions scan_options(const Context& c, const fs::path& dir, std::u
   so.out = dir;
   so.seed = seed;
   so.resolution = topology;
+  so.skinning = c.options.skinning;
   so.scanner.voxel_size = c.sizes.voxel;
   so.scanner.pixel_size = c.sizes.voxel / 2;  // several rays per voxel, as the default ratio
   return so;

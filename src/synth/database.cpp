@@ -167,7 +167,7 @@ DatabaseResult generate_database(const BodyFactory& factory, const DatabaseOptio
           pose = library_pose(factory, subject, library_cursor);
           library_cursor = (library_cursor + 1) % static_cast<int>(factory.poses().size());
         }
-        const PosedSubject posed = pose_subject(factory, subject, pose.pose);
+        const PosedSubject posed = pose_subject(factory, subject, pose.pose, o.skinning);
         Mesh m = full ? body_of(factory, posed.V) : posed_proxy(factory, *proxy, subject, posed);
         char name[64];
         std::snprintf(name, sizeof name, "meshes/s%04d_p%02d.ply", s, p);
@@ -208,6 +208,7 @@ DatabaseResult generate_database(const BodyFactory& factory, const DatabaseOptio
   j["front"] = "+z";
   j["generator"] = {{"seed", o.seed},
                     {"resolution", o.resolution},
+                    {"skinning", enum_name(kSkinningNames, o.skinning)},
                     {"random_posture_fraction", o.random_posture_fraction},
                     {"assets", "MakeHuman CC0 (see data/makehuman/MANIFEST.tsv)"}};
   j["topology"] = {{"name", full ? "makehuman-hm08-body" : o.resolution},

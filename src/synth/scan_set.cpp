@@ -131,7 +131,7 @@ struct FrameWriter {
 
   void write(int i, const MakeHumanPose& pose, const std::string& source,
              const Posture* posture17) {
-    const PosedSubject posed = pose_subject(factory, subject, pose);
+    const PosedSubject posed = pose_subject(factory, subject, pose, o.skinning);
     const Mesh body = body_of(factory, posed.V);
     std::vector<Mesh> scene = {body};
     for (const ProxyFit* g : garments) scene.push_back(posed_proxy(factory, *g, subject, posed));
@@ -233,6 +233,7 @@ ScanSetResult generate(const BodyFactory& factory, const ScanSetOptions& o, int 
   s["clothes"] = o.clothes;
   s["noise"] = o.noise;
   s["resolution"] = o.resolution;
+  s["skinning"] = enum_name(kSkinningNames, o.skinning);
   s["voxel_size"] = o.scanner.voxel_size;
   s["frames"] = w.frames;
   write_text_atomic(o.out / "truth/subject.json", s.dump(1) + "\n");

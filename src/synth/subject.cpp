@@ -158,10 +158,11 @@ SubjectPose random_pose(const BodyFactory& factory, const Subject& subject, std:
 }
 
 PosedSubject pose_subject(const BodyFactory& factory, const Subject& subject,
-                          const MakeHumanPose& pose) {
+                          const MakeHumanPose& pose, Skinning skinning) {
   PosedSubject p;
   p.transforms = makehuman_bone_transforms(factory.rig(), subject.rig_rest, pose);
-  p.V = skin_vertices(subject.rest, factory.rig().weights, p.transforms);
+  p.skinning = skinning;
+  p.V = skin_vertices(subject.rest, factory.rig().weights, p.transforms, skinning);
   for (int j = 0; j < kNumJoints; ++j) {
     const int b = required_bone(factory.rig(), kJointSources[j].bone);
     const Eigen::Vector3d x =
@@ -183,7 +184,7 @@ Mesh posed_proxy(const BodyFactory& factory, const ProxyFit& fit, const Subject&
                  const PosedSubject& posed) {
   Mesh m = fit_proxy_mesh(fit, subject.rest);
   const SkinWeights w = interpolate_weights(fit, factory.rig().weights);
-  m.V = skin_vertices(m.V, w, posed.transforms);
+  m.V = skin_vertices(m.V, w, posed.transforms, posed.skinning);
   m.N.resize(0, 3);
   return m;
 }

@@ -38,6 +38,29 @@ TEST(Motion, SquatIsSymmetricAboutFrame16AndSmooth) {
   }
 }
 
+// The two posing models agree wherever the bones agree: in the standard posture, and on the
+// vertices bound to one bone (the head top); where bones blend at a bent joint they differ.
+TEST(Motion, DualQuaternionPosingDiffersOnlyWhereBonesBlend) {
+  const Subject s = make_subject(factory(), ShapeParameters{});
+  const MakeHumanPose deep = makehuman_pose_from_posture(
+      factory().rig(), s.skeleton, motion_posture(Motion::kSquat, 15, 31, s.skeleton));
+  const MakeHumanPose rest = standard_pose(factory()).pose;
+  for (const MakeHumanPose* pose : {&rest, &deep}) {
+    const PosedSubject lbs = pose_subject(factory(), s, *pose, Skinning::kLinearBlend);
+    const PosedSubject dqs = pose_subject(factory(), s, *pose, Skinning::kDualQuaternion);
+    EXPECT_LT((lbs.joints - dqs.joints).cwiseAbs().maxCoeff(), 1e-12);
+    const int head = hm08_landmarks().vertex[0];
+    EXPECT_LT((lbs.V.row(head) - dqs.V.row(head)).norm(), 1e-9);
+    const double most = (lbs.V - dqs.V).rowwise().norm().maxCoeff();
+    if (pose == &rest) {
+      EXPECT_LT(most, 1e-9);
+    } else {
+      EXPECT_GT(most, 0.005);
+      EXPECT_LT(most, 0.1);
+    }
+  }
+}
+
 TEST(Motion, CyclicMotionsAreSmoothAndWithinLimits) {
   const Subject s = make_subject(factory(), ShapeParameters{});
   for (Motion m : {Motion::kWalk, Motion::kKick, Motion::kDance}) {

@@ -75,6 +75,9 @@ struct EvalOptions {
   /// Template topology of both methods: "proxy:female1605" (1605 vertices, the demo's; default)
   /// or "full" (hm08 body, 13380 vertices: about 10× slower fits).
   std::string resolution = "proxy:female1605";
+  /// How the generated bodies (database and test scans) are posed: linear blend skinning, the
+  /// fit's and S-SCAPE's own posture model, or dual quaternion skinning, which neither assumes.
+  Skinning skinning = Skinning::kLinearBlend;
   /// Overrides of default_sizes (0 = keep the default).
   EvalSizes sizes;
   EvalSeeds seeds;

@@ -5,6 +5,7 @@
 #include <Eigen/SparseCore>
 #include <vector>
 
+#include "bodyshape/core/enum_names.h"
 #include "bodyshape/mesh/mesh.h"
 
 namespace bodyshape {
@@ -19,6 +20,26 @@ using BoneTransforms = std::vector<Eigen::Affine3d, Eigen::aligned_allocator<Eig
 /// Linear blend skinning: v'_j = (Σ_k w_jk B_k) v_j (paper §5.2, the blend in E_lnd and E_nn).
 Vertices skin_vertices(const Vertices& rest, const SkinWeights& weights,
                        const BoneTransforms& bones);
+
+/// Dual quaternion skinning (Kavan et al. 2008): the bones' rigid motions blended as unit dual
+/// quaternions, so that a blend of rotations stays a rotation (no loss of volume at a bent
+/// joint, as linear blending has). A uniform scale common to a vertex's bones (the root's) is
+/// blended linearly and applied first. The generator's second posing model: the fit's and
+/// S-SCAPE's posture model is linear blend skinning, so test bodies posed by it favour the
+/// models built on it (docs/EVAL.md). InvalidInput for mismatched sizes or a bone transform that is
+/// not a rotation times a positive uniform scale.
+Vertices dual_quaternion_skin_vertices(const Vertices& rest, const SkinWeights& weights,
+                                       const BoneTransforms& bones);
+
+/// How a body is posed from its bones: linear blend skinning (skin_vertices) or dual quaternion
+/// skinning (dual_quaternion_skin_vertices).
+enum class Skinning { kLinearBlend, kDualQuaternion };
+inline constexpr EnumNames<Skinning, 2> kSkinningNames = {
+    {{Skinning::kLinearBlend, "lbs"}, {Skinning::kDualQuaternion, "dqs"}}};
+
+/// skin_vertices or dual_quaternion_skin_vertices.
+Vertices skin_vertices(const Vertices& rest, const SkinWeights& weights,
+                       const BoneTransforms& bones, Skinning skinning);
 
 /// The inverse of skin_vertices for each vertex: v_j = (Σ_k w_jk B_k)⁻¹ v'_j — the rest
 /// position that the same weights and bones take to `posed`. InvalidInput if a blended matrix

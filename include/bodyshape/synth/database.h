@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "bodyshape/skeleton/skinning.h"
 #include "bodyshape/synth/population.h"
 
 namespace bodyshape {
@@ -32,6 +33,9 @@ struct DatabaseOptions {
   /// Share of the non-standard postures drawn at random within joint limits; the others cycle
   /// through the CC0 pose library (poses/*.bvh, the T pose excluded).
   double random_posture_fraction = 0.5;
+  /// How the bodies are posed from the MakeHuman bones (`--skinning`): linear blend skinning,
+  /// MakeHuman's own, or dual quaternion skinning, a posing model none of the methods assumes.
+  Skinning skinning = Skinning::kLinearBlend;
   PopulationOptions population;
   /// Called after each mesh (done, total); may be called from worker threads, serialised.
   std::function<void(int done, int total)> progress;

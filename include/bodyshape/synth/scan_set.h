@@ -13,6 +13,7 @@
 #include "bodyshape/landmarks/landmarks.h"
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/skeleton/skeleton.h"
+#include "bodyshape/skeleton/skinning.h"
 #include "bodyshape/synth/makehuman.h"
 #include "bodyshape/synth/scanner.h"
 
@@ -30,6 +31,8 @@ struct ScanSetOptions {
   ScannerOptions scanner;
   /// Topology of the ground-truth bodies: "full" (hm08 body) or "proxy:NAME".
   std::string resolution = "full";
+  /// How the body and its garments are posed (DatabaseOptions::skinning).
+  Skinning skinning = Skinning::kLinearBlend;
   /// The subject's shape; unset = drawn from the adult population with the seed.
   std::optional<ShapeParameters> shape;
   /// Called after each frame (done, total).

@@ -75,10 +75,11 @@ SubjectPose random_pose(const BodyFactory& factory, const Subject& subject, std:
 struct PosedSubject {
   Vertices V;
   Eigen::Matrix<double, kNumJoints, 3, Eigen::RowMajor> joints;
-  BoneTransforms transforms;  ///< the MakeHuman bone transforms used
+  BoneTransforms transforms;                   ///< the MakeHuman bone transforms used
+  Skinning skinning = Skinning::kLinearBlend;  ///< how V (and posed_proxy) were skinned
 };
 PosedSubject pose_subject(const BodyFactory& factory, const Subject& subject,
-                          const MakeHumanPose& pose);
+                          const MakeHumanPose& pose, Skinning skinning = Skinning::kLinearBlend);
 
 /// The body (13380 vertices and the body faces) of a posed or rest vertex set.
 Mesh body_of(const BodyFactory& factory, const Vertices& all_vertices);
