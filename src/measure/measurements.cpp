@@ -22,18 +22,10 @@ MeasurementTemplate make_measurement_template(const Faces& faces, const SkinWeig
                        std::to_string(landmarks.num_vertices) + " vertices, weights for " +
                        std::to_string(weights.rows()));
   }
+  const std::vector<int> dominant = dominant_bones(weights);
   std::vector<char> torso(static_cast<size_t>(weights.rows()), 0);
-  for (Eigen::Index v = 0; v < weights.rows(); ++v) {
-    double best = -1;
-    int arg = -1;
-    for (SkinWeights::InnerIterator it(weights, v); it; ++it) {
-      if (it.value() > best) {
-        best = it.value();
-        arg = static_cast<int>(it.col());
-      }
-    }
-    torso[static_cast<size_t>(v)] = (arg == kLowerBack || arg == kUpperBack);
-  }
+  for (size_t v = 0; v < dominant.size(); ++v)
+    torso[v] = (dominant[v] == kLowerBack || dominant[v] == kUpperBack);
   MeasurementTemplate t;
   t.faces = faces;
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {

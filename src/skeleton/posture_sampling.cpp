@@ -239,19 +239,12 @@ TorsoPenetrationCheck::TorsoPenetrationCheck(const Vertices& rest, const Faces& 
   if (options.max_samples <= 0)
     throw InvalidInput("TorsoPenetrationCheck: max_samples must be > 0");
   const Eigen::Index n = rest.rows();
-  std::vector<int> dominant(static_cast<size_t>(n), -1);
+  const std::vector<int> dominant = dominant_bones(weights);
   std::vector<double> torso_weight(static_cast<size_t>(n), 0.0);
-  for (Eigen::Index r = 0; r < n; ++r) {
-    double best = -1;
-    for (SkinWeights::InnerIterator it(weights, r); it; ++it) {
-      const int b = static_cast<int>(it.col());
-      if (it.value() > best) {
-        best = it.value();
-        dominant[static_cast<size_t>(r)] = b;
-      }
-      if (torso_bone(b)) torso_weight[static_cast<size_t>(r)] += it.value();
-    }
-  }
+  for (Eigen::Index r = 0; r < n; ++r)
+    for (SkinWeights::InnerIterator it(weights, r); it; ++it)
+      if (torso_bone(static_cast<int>(it.col())))
+        torso_weight[static_cast<size_t>(r)] += it.value();
   std::vector<int> keep;
   std::vector<char> used(static_cast<size_t>(n), 0);
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {

@@ -41,48 +41,20 @@ const std::array<std::string_view, kNumBodyParts> kBodyPartNames = {
     "head", "torso", "upper_arm", "forearm", "hand", "thigh", "shin", "foot"};
 
 std::vector<BodyPart> body_parts(const RiggedTemplate& t) {
-  std::array<BodyPart, kNumBones> of_bone{};
-  for (int b = 0; b < kNumBones; ++b) {
-    switch (b) {
-      case bone::kHead:
-        of_bone[size_t(b)] = BodyPart::kHead;
-        break;
-      case bone::kUpperarmL:
-      case bone::kUpperarmR:
-        of_bone[size_t(b)] = BodyPart::kUpperArm;
-        break;
-      case bone::kForearmL:
-      case bone::kForearmR:
-        of_bone[size_t(b)] = BodyPart::kForearm;
-        break;
-      case bone::kThighL:
-      case bone::kThighR:
-        of_bone[size_t(b)] = BodyPart::kThigh;
-        break;
-      case bone::kShinL:
-      case bone::kShinR:
-        of_bone[size_t(b)] = BodyPart::kShin;
-        break;
-      case bone::kFootL:
-      case bone::kFootR:
-        of_bone[size_t(b)] = BodyPart::kFoot;
-        break;
-      default:
-        of_bone[size_t(b)] = BodyPart::kTorso;
-    }
-  }
+  using P = BodyPart;
+  // In bone order (skeleton.h): lower_back, upper_back, head, clavicle, upper arm, forearm
+  // (left, then right), hip, thigh, shin, foot (left, then right).
+  constexpr std::array<P, kNumBones> kOfBone = {
+      P::kTorso, P::kTorso,    P::kHead,    P::kTorso, P::kUpperArm, P::kForearm,
+      P::kTorso, P::kUpperArm, P::kForearm, P::kTorso, P::kThigh,    P::kShin,
+      P::kFoot,  P::kTorso,    P::kThigh,   P::kShin,  P::kFoot};
   const auto joint = [&](int j) -> Eigen::Vector3d { return t.skeleton.joints.row(j).transpose(); };
+  const std::vector<int> dominant = dominant_bones(t.weights);
   std::vector<BodyPart> part(static_cast<size_t>(t.V.rows()), BodyPart::kTorso);
   for (Eigen::Index v = 0; v < t.V.rows(); ++v) {
-    int best = bone::kLowerBack;
-    double w = -1;
-    for (SkinWeights::InnerIterator it(t.weights, v); it; ++it) {
-      if (it.value() > w) {
-        w = it.value();
-        best = static_cast<int>(it.col());
-      }
-    }
-    BodyPart p = of_bone[size_t(best)];
+    const int best = dominant[static_cast<size_t>(v)];
+    if (best < 0) continue;
+    BodyPart p = kOfBone[size_t(best)];
     if (p == BodyPart::kForearm) {
       const bool left = best == bone::kForearmL;
       const Eigen::Vector3d hand = joint(left ? joint::kHandL : joint::kHandR);

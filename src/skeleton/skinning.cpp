@@ -7,6 +7,20 @@
 
 namespace bodyshape {
 
+std::vector<int> dominant_bones(const SkinWeights& weights) {
+  std::vector<int> dominant(static_cast<size_t>(weights.rows()), -1);
+  for (Eigen::Index v = 0; v < weights.rows(); ++v) {
+    double best = -1;
+    for (SkinWeights::InnerIterator it(weights, v); it; ++it) {
+      if (it.value() > best) {
+        best = it.value();
+        dominant[static_cast<size_t>(v)] = static_cast<int>(it.col());
+      }
+    }
+  }
+  return dominant;
+}
+
 Vertices skin_vertices(const Vertices& rest, const SkinWeights& weights,
                        const BoneTransforms& bones) {
   if (weights.rows() != rest.rows()) {

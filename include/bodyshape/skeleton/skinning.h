@@ -17,6 +17,9 @@ using SkinWeights = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 /// Global bone transforms, one per bone (rest pose = identity for every bone).
 using BoneTransforms = std::vector<Eigen::Affine3d, Eigen::aligned_allocator<Eigen::Affine3d>>;
 
+/// Per vertex, the bone of its largest weight (the first on ties); −1 for a row without weights.
+std::vector<int> dominant_bones(const SkinWeights& weights);
+
 /// Linear blend skinning: v'_j = (Σ_k w_jk B_k) v_j (paper §5.2, the blend in E_lnd and E_nn).
 Vertices skin_vertices(const Vertices& rest, const SkinWeights& weights,
                        const BoneTransforms& bones);
