@@ -6,7 +6,7 @@
 
 #include "../tests/fit/fit_fixtures.h"
 #include "../tests/test_util.h"
-#include "bodyshape/fit/inside_scan.h"
+#include "bodyshape/fit/scan_term.h"
 #include "bodyshape/fit/shape_fit.h"
 #include "bodyshape/shape_space/laplace_coordinates.h"
 #include "bodyshape/synth/makehuman.h"
@@ -58,23 +58,23 @@ void BM_ShapeFit(benchmark::State& state) {
 }
 BENCHMARK(BM_ShapeFit)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-// Step 4's scan term (fit/inside_scan.h) at full resolution: the subject's body grown by 2 % about
+// Step 4's scan term (fit/scan_term.h) at full resolution: the subject's body grown by 2 % about
 // its centroid, so that most of it lies up to 2 cm outside the subject's scan, moved back inside.
-void BM_KeepInsideScan(benchmark::State& state) {
+void BM_ScanTerm(benchmark::State& state) {
   const RiggedTemplate& t = testing::makehuman_base_template();
   const Setup& s = setup();
   const ScanIndex index(s.scan);
   const LaplaceTopology topo(t.F, t.V);
   const Eigen::RowVector3d c = s.subject.V.colwise().mean();
   const Vertices grown = ((s.subject.V.rowwise() - c) * 1.02).rowwise() + c;
-  const InsideScanOptions o;
+  const ScanTermOptions o;
   Vertices V;
-  for (auto _ : state) V = keep_inside_scan(grown, topo, index, o);
+  for (auto _ : state) V = apply_scan_term(grown, topo, index, o);
   state.counters["vertices"] = double(t.V.rows());
   state.counters["outside_before"] = share_outside(grown, index, 0.005, o.max_distance);
   state.counters["outside_after"] = share_outside(V, index, 0.005, o.max_distance);
 }
-BENCHMARK(BM_KeepInsideScan)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ScanTerm)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 }  // namespace bodyshape

@@ -262,6 +262,11 @@ void bind_fit(pyb::module_& m) {
       .def_readonly("mean_distance", &FrameFit::mean_distance,
                     "Mean distance of the body's vertices to the scan, metres.")
       .def_readonly("p95_distance", &FrameFit::p95_distance, "95th percentile of it, metres.")
+      .def_readonly("space_mean_distance", &FrameFit::space_mean_distance,
+                    "Mean distance to the scan of the restricted body before step 4's scan "
+                    "term, metres.")
+      .def_readonly("space_p95_distance", &FrameFit::space_p95_distance,
+                    "95th percentile of it, metres.")
       .def_property_readonly(
           "seconds", [](const FrameFit& f) { return seconds_to_python(f.seconds); },
           "Wall seconds per step: landmarks, posture, shape, restriction, total.")

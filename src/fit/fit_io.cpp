@@ -240,6 +240,8 @@ void write_fit_result(const fs::path& out, const FitRun& run, const Faces& F,
       e["mesh"] = "frames/" + frame_name(f.index, ".ply");
       e["mean_distance"] = f.mean_distance;
       e["p95_distance"] = f.p95_distance;
+      e["space_mean_distance"] = f.space_mean_distance;
+      e["space_p95_distance"] = f.space_p95_distance;
     } else {
       e["failure"] = f.failure;
     }

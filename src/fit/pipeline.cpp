@@ -160,7 +160,8 @@ FitOptions FitOptions::paper() {
   o.scan_smoothing_iterations = 0;
   o.restriction.bound = 9;
   o.subject_skeleton = false;
-  o.inside_scan.weight = 0;
+  o.scan_term.weight = 0;
+  o.minimal_scan_weight = 0;
   o.posture_offsets = false;
   return o;
 }
@@ -202,9 +203,11 @@ void FitOptions::validate() const {
   check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
   check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
         "scan smoothing must be 0 to 100 Taubin pairs");
-  check(std::isfinite(inside_scan.weight) && inside_scan.weight >= 0 && inside_scan.weight <= 1e6 &&
-            inside_scan.max_distance > 0 && inside_scan.rounds >= 1,
-        "the scan term of step 4 needs a weight in [0, 1e6], a positive distance and rounds");
+  check(std::isfinite(scan_term.weight) && scan_term.weight >= 0 && scan_term.weight <= 1e6 &&
+            scan_term.max_distance > 0 && scan_term.rounds >= 1 &&
+            std::isfinite(minimal_scan_weight) && minimal_scan_weight >= 0 &&
+            minimal_scan_weight <= 1e6,
+        "the scan term of step 4 needs weights in [0, 1e6], a positive distance and rounds");
 }
 
 void distance_to_scan(const Vertices& V, const ScanIndex& scan, double& mean, double& p95) {
@@ -232,7 +235,10 @@ Fitter::Fitter(const Model& model, FitOptions options)
   if (options_.clothing == Clothing::kMinimal) {
     options_.posture.clothing_distance = 0;
     options_.shape.clothing_weight = 0;
-    options_.inside_scan.weight = 0;  // the scan is the body: a one-sided term only shrinks it
+    // The scan is the body: a one-sided term only shrinks it (bare chest −20 mm), a two-sided
+    // one makes it hug the scan.
+    options_.scan_term.weight = options_.minimal_scan_weight;
+    options_.scan_term.two_sided = true;
   }
 }
 
@@ -430,17 +436,20 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
       const Eigen::RowVector3d c = f.body.colwise().mean();
       f.body = ((f.body.rowwise() - c) * (frame_target[k] / r.scale)).rowwise() + c;
     }
-    // Kept inside its scan as steps 1–3 see it (filtered; fit/inside_scan.h, DESIGN §5).
+    // The scan term: inside its scan (dressed) or onto it (minimal), the scan as steps 1–3 see
+    // it (filtered; fit/scan_term.h, DESIGN §5).
     const Mesh& scan = scans[static_cast<size_t>(est.frames[k])];
+    const ScanIndex index(scan);
+    distance_to_scan(f.body, index, f.space_mean_distance, f.space_p95_distance);
     const auto t_inside = Clock::now();
-    if (options_.inside_scan.weight > 0) {
+    if (options_.scan_term.weight > 0) {
       const Mesh filtered = filter(scan);
-      f.body = keep_inside_scan(f.body, topo_, ScanIndex(filtered.V.rows() ? filtered : scan),
-                                options_.inside_scan);
+      f.body = apply_scan_term(f.body, topo_, ScanIndex(filtered.V.rows() ? filtered : scan),
+                               options_.scan_term);
     }
     f.restriction_summary = r.frames[k].message;
     f.seconds.restriction = per_frame + seconds_since(t_inside);
-    distance_to_scan(f.body, ScanIndex(scan), f.mean_distance, f.p95_distance);
+    distance_to_scan(f.body, index, f.mean_distance, f.p95_distance);
   }
 
   // The body in the standard posture (DESIGN §5). Its point of the space is the projection of

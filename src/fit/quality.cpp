@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "bodyshape/core/error.h"
-#include "bodyshape/fit/inside_scan.h"
+#include "bodyshape/fit/scan_term.h"
 #include "bodyshape/fit/unpose.h"
 #include "bodyshape/measure/measurements.h"
 #include "bodyshape/skeleton/skinning.h"

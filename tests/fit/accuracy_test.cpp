@@ -47,7 +47,7 @@ std::vector<Mesh> read_all(const std::vector<std::filesystem::path>& files) {
 // default 5 mm voxels, true landmarks, default FitOptions for minimal clothing, one frame
 // (postures mode). Asserted on FrameFit::body (after the restriction: the product);
 // FrameFit::fitted (T_0 before the restriction) and the posed template (posture only) are
-// printed to show which stage errs.
+// printed to show which stage errs. The body lies within 3 mm of its scan on average.
 void check_bare_one_frame(const Model& model) {
   const TempDir tmp;
   ScanSetOptions so;
@@ -74,11 +74,14 @@ void check_bare_one_frame(const Model& model) {
             << "[ measured ] vertex error to the truth: posture only " << posed * 1000
             << " mm, T_0 (after shape fitting) " << fitted * 1000 << " mm, body (after the "
             << "restriction) " << body * 1000 << " mm; body to scan " << f.mean_distance * 1000
-            << " mm\n"
+            << " mm (before step 4's scan term " << f.space_mean_distance * 1000 << " mm)\n"
             << "[ measured ] seconds: posture " << f.seconds.posture << ", shape "
             << f.seconds.shape << ", restriction " << f.seconds.restriction
             << " (with the standard-posture body " << run.shape.seconds << ")\n";
   EXPECT_LE(body, 0.010);
+  // The scan is the body's surface: the two-sided scan term makes the body hug it (DESIGN §5).
+  EXPECT_LE(f.mean_distance, 0.003);
+  EXPECT_LT(f.mean_distance, f.space_mean_distance);
 }
 
 // Check 1 at full resolution (the hm08 body, 13380 vertices; the 8-subject model of
@@ -132,7 +135,7 @@ struct DressedFits {
   Measurements joint;  ///< the 5-scan joint estimate
   std::vector<Measurements> single, joint4;
   /// Largest share of a frame body's vertices more than 5 mm outside its scan, with step 4's scan
-  /// term and without it (InsideScanOptions::weight 0).
+  /// term and without it (ScanTermOptions::weight 0).
   double outside = 0, outside_without_term = 0;
 };
 
@@ -203,7 +206,7 @@ const DressedFits& dressed_fits() {
                 << ", shape " << f.seconds.shape << "\n";
     }
     FitOptions fw = fo;
-    fw.inside_scan.weight = 0;
+    fw.scan_term.weight = 0;
     std::vector<FrameFit> without = run.frames;
     Fitter(model, fw).restrict(without, scans);
     for (size_t i = 0; i < scans.size(); ++i) {
@@ -262,7 +265,7 @@ TEST(FitAccuracy, DressedFivePosturesJointFitSpreadsLessThanSingleScans) {
 }
 
 // Clothes only make a person larger: step 4's scan term keeps the restricted frame bodies inside
-// their scans, which without it they leave by up to centimetres (fit/inside_scan.h).
+// their scans, which without it they leave by up to centimetres (fit/scan_term.h).
 TEST(FitAccuracy, DressedFivePosturesFrameBodiesStayInsideTheScans) {
   const DressedFits& d = dressed_fits();
   EXPECT_LT(d.outside, 0.02);

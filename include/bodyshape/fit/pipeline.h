@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "bodyshape/fit/inside_scan.h"
 #include "bodyshape/fit/posture_fit.h"
 #include "bodyshape/fit/scan_index.h"
 #include "bodyshape/fit/scan_input.h"
+#include "bodyshape/fit/scan_term.h"
 #include "bodyshape/fit/shape_fit.h"
 #include "bodyshape/fit/unpose.h"
 #include "bodyshape/landmarks/landmark_prediction.h"
@@ -116,9 +116,14 @@ struct FitOptions {
   /// normals); the cost on clean scans is small (docs/RESULTS.md, "Design decisions", "Scan
   /// filter").
   int scan_smoothing_iterations = 5;
-  /// Step 4's scan term: the restricted bodies kept inside the scans (fit/inside_scan.h,
-  /// DESIGN §5); weight 0 = the paper.
-  InsideScanOptions inside_scan;
+  /// Step 4's scan term (fit/scan_term.h, DESIGN §5), `--clothing dressed`: the restricted
+  /// bodies kept inside the scans (one-sided, ω_scan 1); weight 0 = the paper.
+  ScanTermOptions scan_term;
+  /// ω_scan under `--clothing minimal` (0–10⁶; 0 = off, the paper), where the term is two-sided:
+  /// the body hugs its scan. 0.3 against 1 and 0.1: posed vertex error to the truth 10.6–10.8
+  /// against 10.9–11.2 and 10.3 mm, distance to the scan 2.1–2.2 against 2.0 and 2.4 mm
+  /// (docs/RESULTS.md, "Design decisions").
+  double minimal_scan_weight = 0.3;
   /// Step 4 removes from every frame's coordinates what its posture alone changes, Δ_i of the
   /// template posed by the frame's step-2 posture, before projecting, and puts it back on the
   /// frame's target ω(z) + Δ_i (RestrictionOptions::posture_offsets, DESIGN §5); false = the
@@ -181,6 +186,9 @@ struct FrameFit {
   Vertices body;             ///< after step 4: the estimated body in this frame's posture
   double mean_distance = 0;  ///< body (or T_i before step 4) to scan, mean, metres
   double p95_distance = 0;   ///< 95th percentile
+  /// The restricted body before step 4's scan term (the shape space's own body in this
+  /// posture) to the scan, mean and 95th percentile, metres; 0 before step 4.
+  double space_mean_distance = 0, space_p95_distance = 0;
   StageSeconds seconds;
   std::string posture_summary, shape_summary, restriction_summary;  ///< one line each, for people
   /// Steps 2 (E_lnd, then E_nn) and 3 in numbers; empty where the step did not run (posture

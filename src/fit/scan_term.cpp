@@ -1,4 +1,4 @@
-#include "bodyshape/fit/inside_scan.h"
+#include "bodyshape/fit/scan_term.h"
 
 #include <Eigen/SparseCholesky>
 #include <cmath>
@@ -33,14 +33,14 @@ double share_outside(const Vertices& V, const ScanIndex& scan, double distance,
   return static_cast<double>(count) / static_cast<double>(V.rows());
 }
 
-Vertices keep_inside_scan(const Vertices& start, const LaplaceTopology& topo, const ScanIndex& scan,
-                          const InsideScanOptions& o) {
+Vertices apply_scan_term(const Vertices& start, const LaplaceTopology& topo, const ScanIndex& scan,
+                         const ScanTermOptions& o) {
   if (!(o.weight >= 0) || !std::isfinite(o.weight) || !(o.max_distance > 0) || o.rounds < 1)
     throw InvalidInput(
-        "keep_inside_scan: options out of range (weight >= 0, max_distance > 0, rounds >= 1)");
+        "apply_scan_term: options out of range (weight >= 0, max_distance > 0, rounds >= 1)");
   const Eigen::Index n = start.rows();
   if (topo.num_vertices() != n)
-    throw InvalidInput("keep_inside_scan: " + std::to_string(n) + " vertices for a topology of " +
+    throw InvalidInput("apply_scan_term: " + std::to_string(n) + " vertices for a topology of " +
                        std::to_string(topo.num_vertices()));
   if (o.weight == 0) return start;
   // ‖L d‖² on each coordinate: the bi-Laplacian LᵀL; the hinge couples only a vertex's own
@@ -78,7 +78,7 @@ Vertices keep_inside_scan(const Vertices& start, const LaplaceTopology& topo, co
       if (d2[static_cast<size_t>(j)] > o.max_distance * o.max_distance) continue;
       if (N.row(j).dot(scan.N().row(k)) <= 0) continue;  // the vertex faces another surface
       const double s = outside(scan, k, V.row(j));
-      if (s <= 0) continue;  // inside: clothes may lie between the body and the scan
+      if (s <= 0 && !o.two_sided) continue;  // inside: clothes may lie between body and scan
       // ω (nᵀd + s)²: block ω n nᵀ, right side −ω s n.
       const Eigen::Vector3d nrm = scan.N().row(k).transpose();
       for (int r = 0; r < 3; ++r)
@@ -89,7 +89,7 @@ Vertices keep_inside_scan(const Vertices& start, const LaplaceTopology& topo, co
     if (active == 0) break;
     solver.factorize(A);
     if (solver.info() != Eigen::Success)
-      throw InvalidInput("keep_inside_scan: the normal equations could not be factorised");
+      throw InvalidInput("apply_scan_term: the normal equations could not be factorised");
     const Eigen::VectorXd d = solver.solve(rhs);
     for (Eigen::Index j = 0; j < n; ++j) V.row(j) += d.segment<3>(3 * j).transpose();
   }
