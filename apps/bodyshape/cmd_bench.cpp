@@ -24,10 +24,10 @@
 #include "bodyshape/synth/database.h"
 #include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
-#include "bodyshape/train/sscape_train.h"
-#include "bodyshape/train/train.h"
+#include "bodyshape/train/trained_models.h"
 #include "commands.h"
 #include "progress.h"
+#include "train_progress.h"
 
 namespace bodyshape::cli {
 namespace {
@@ -101,31 +101,19 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       d.resolution = a->resolution;
       d.seed = 1000 + a->seed;  // never the test subject's stream
       generate_database(factory, d);
-      TrainOptions to;
-      to.assets_dir = factory.assets_dir();
-      std::unique_ptr<Progress> bar;
-      std::string stage;
-      to.progress = [&](const std::string& s, int done, int total) {
-        if (s != stage) {
-          if (bar) bar->finish();
-          bar = std::make_unique<Progress>("train: " + s, total);
-          stage = s;
-        }
-        bar->update(done);
-      };
+      TrainedModelsOptions tm;
+      tm.train.assets_dir = factory.assets_dir();
+      tm.sscape = a->sscape && !sscape;
+      TrainProgress bar(tm.train);
       const Database db = read_database(d.out);
-      TrainResult tr = train_model(db, to);
-      if (bar) bar->finish();
-      train_seconds = tr.seconds;
-      std::cerr << tr.summary() << "\n";
-      model = std::move(tr.model);
+      TrainedModels tr = train_models([&]() -> const Database& { return db; }, tm);
+      bar.finish();
+      train_seconds = tr.ours_seconds;
+      sscape_train_seconds = tr.sscape_seconds;
+      std::cerr << tr.ours_summary << "\n";
+      model = std::move(tr.ours);
       write_model(model, out / "model.npz");
-      if (a->sscape && !sscape) {
-        SscapeTrainResult st = train_sscape_model(db, to);
-        if (bar) bar->finish();
-        sscape_train_seconds = st.seconds;
-        sscape = std::move(st.model);
-      }
+      if (tr.sscape) sscape = std::move(tr.sscape);
     }
 
     ScanSetOptions so;

@@ -17,7 +17,7 @@
 #include "bodyshape/synth/population.h"
 #include "bodyshape/synth/scan_set.h"
 #include "bodyshape/synth/subject.h"
-#include "bodyshape/train/train.h"
+#include "bodyshape/train/trained_models.h"
 #include "commands.h"
 #include "progress.h"
 #include "train_progress.h"
@@ -97,13 +97,14 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     std::cout << "2. picture: " << (out / "subject0_landmarks.png").string() << "\n";
 
     // 3. A small model trained on the database (paper §4), default options.
-    TrainOptions to;
-    to.assets_dir = factory.assets_dir();
-    TrainProgress train_bar(to);
-    const TrainResult tr = train_model(db, to);
+    TrainedModelsOptions tm;
+    tm.train.assets_dir = factory.assets_dir();
+    tm.sscape = false;
+    TrainProgress train_bar(tm.train);
+    const TrainedModels tr = train_models([&]() -> const Database& { return db; }, tm);
     train_bar.finish();
-    write_model(tr.model, out / "model.npz");
-    std::cout << "3. model: " << (out / "model.npz").string() << "\n" << tr.summary() << "\n";
+    write_model(tr.ours, out / "model.npz");
+    std::cout << "3. model: " << (out / "model.npz").string() << "\n" << tr.ours_summary << "\n";
     // 4. A held-out subject (its own seed, not in the database), dressed, in a short squat
     //    sequence scanned by the virtual scanner (DESIGN §9).
     const std::vector<ShapeParameters> person =
@@ -114,7 +115,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     so.seed = 9000 + a->seed;
     so.shape = person[0];
     so.clothes = {male ? "male_casualsuit01" : "female_casualsuit01", "shoes03"};
-    so.resolution = tr.model.topology;
+    so.resolution = tr.ours.topology;
     so.scanner.voxel_size = a->voxel;
     std::unique_ptr<Progress> sbar;
     so.progress = [&](int done, int total) {
@@ -133,7 +134,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     std::vector<Mesh> scans;
     for (const auto& f : set.scans) scans.push_back(read_mesh(f));
     const FitOptions fit_options;
-    const Fitter fitter(tr.model, fit_options);
+    const Fitter fitter(tr.ours, fit_options);
     Progress fbar("fit", a->frames);
     FitCallbacks cb;
     cb.finished = [&](const FrameFit& f, bool) { fbar.update(f.index + 1); };
@@ -146,7 +147,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     for (const auto& f : set.scans) info.scans.push_back(f.string());
     const FitQuality quality = assess_fit(fitter, run, scans);
     info.quality = quality_json(quality);
-    write_fit_result(fit_dir, run, tr.model.rigged.F, info);
+    write_fit_result(fit_dir, run, tr.ours.rigged.F, info);
     std::cout << "5. fit: " << run.summary() << "\n   results in " << fit_dir.string() << "\n";
     for (const std::string& w : quality.warnings()) std::cout << "   warning: " << w << "\n";
 
@@ -160,8 +161,8 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     }
     // The truth: the subject's own body in the standard posture, measured by the same code.
     const Vertices truth =
-        subject_template(factory, make_subject(factory, person[0]), tr.model.topology).V;
-    const Measurements t = measure_standard_posture(truth, tr.model.measurement);
+        subject_template(factory, make_subject(factory, person[0]), tr.ours.topology).V;
+    const Measurements t = measure_standard_posture(truth, tr.ours.measurement);
     const Measurements& e = run.shape.measurements;
     std::printf(
         "6. estimate vs truth: mean vertex error %.1f mm over %d frames\n"

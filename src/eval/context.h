@@ -30,6 +30,7 @@
 #include "bodyshape/synth/subject.h"
 #include "bodyshape/train/sscape_train.h"
 #include "bodyshape/train/train.h"
+#include "bodyshape/train/trained_models.h"
 
 namespace bodyshape::eval_internal {
 
@@ -292,46 +293,24 @@ class Context {
         {"variance_kept",
          {{"ours", TrainOptions{}.variance_kept}, {"sscape", SscapeTrainOptions{}.variance_kept}}},
         {"bodyshape_version", BODYSHAPE_VERSION}};
-    const fs::path dir = options.model_cache.empty()
-                             ? out / "models" / tag
-                             : options.model_cache / (tag + "-" + fnv1a_hex(key.dump()));
-    const fs::path ours_file = dir / "ours.npz", sscape_file = dir / "sscape.npz",
-                   key_file = dir / "key.json";
+    TrainedModelsOptions tm;
+    tm.cache = options.model_cache.empty()
+                   ? out / "models" / tag
+                   : options.model_cache / (tag + "-" + fnv1a_hex(key.dump()));
+    tm.key = key;
+    tm.train.assets_dir = factory.assets_dir();
+    tm.train.subjects = subjects;
+    tm.train.landmark.canonical_landmarks = sizes.canonical_landmarks;
+    tm.train.progress = [&](const std::string& s, int d, int n) { progress("train " + s, d, n); };
+    TrainedModels m = train_models([&]() -> const Database& { return database(); }, tm);
+    const bool cached = m.cached;
+    if (cached) progress("models (cached)", 1, 1);
     Trained t;
-    t.info = {{"ours_file", ours_file.string()},
-              {"sscape_file", sscape_file.string()},
+    t.ours = std::move(m.ours);
+    t.sscape = std::move(*m.sscape);
+    t.info = {{"ours_file", (tm.cache / "ours.npz").string()},
+              {"sscape_file", (tm.cache / "sscape.npz").string()},
               {"train_subjects", subjects}};
-    bool cached = false;
-    if (fs::exists(key_file) && fs::exists(ours_file) && fs::exists(sscape_file)) {
-      try {
-        cached = json::parse(read_text_file(key_file)) == key;
-      } catch (const std::exception&) {
-        cached = false;
-      }
-    }
-    if (cached) {
-      progress("models (cached)", 0, 1);
-      t.ours = read_model(ours_file);
-      t.sscape = read_sscape_model(sscape_file);
-      progress("models (cached)", 1, 1);
-    } else {
-      const Database& db = database();
-      TrainOptions to;
-      to.assets_dir = factory.assets_dir();
-      to.subjects = subjects;
-      to.landmark.canonical_landmarks = sizes.canonical_landmarks;
-      to.progress = [&](const std::string& s, int d, int n) { progress("train ours: " + s, d, n); };
-      TrainResult tr = train_model(db, to);
-      to.progress = [&](const std::string& s, int d, int n) {
-        progress("train sscape: " + s, d, n);
-      };
-      SscapeTrainResult st = train_sscape_model(db, to);
-      t.ours = std::move(tr.model);
-      t.sscape = std::move(st.model);
-      write_model(t.ours, ours_file);
-      write_sscape_model(t.sscape, sscape_file);
-      write_text_atomic(key_file, key.dump(2) + "\n");  // last: marks the pair complete
-    }
     t.info["cached"] = cached;
     t.info["ours"] = {{"components", t.ours.training.value("components", 0)},
                       {"explained_variance", t.ours.training.value("explained_variance", 0.0)},
@@ -341,8 +320,6 @@ class Context {
                         {"explained_variance", t.sscape.training.value("explained_variance", 0.0)},
                         {"train_seconds", t.sscape.training.value("seconds", 0.0)},
                         {"num_meshes", t.sscape.training.value("num_standard_meshes", 0)}};
-    if (t.ours.topology != t.sscape.topology)
-      throw InvalidInput("eval: cached models in " + dir.string() + " disagree in topology");
     metrics["models"][tag] = t.info;
     return t;
   }
