@@ -120,9 +120,8 @@ struct FitOptions {
   /// bodies kept inside the scans (one-sided, ω_scan 1); weight 0 = the paper.
   ScanTermOptions scan_term;
   /// ω_scan under `--clothing minimal` (0–10⁶; 0 = off, the paper), where the term is two-sided:
-  /// the body hugs its scan. 0.3 against 1 and 0.1: posed vertex error to the truth 10.6–10.8
-  /// against 10.9–11.2 and 10.3 mm, distance to the scan 2.1–2.2 against 2.0 and 2.4 mm
-  /// (docs/RESULTS.md, "Design decisions").
+  /// the body hugs its scan. 0.3 keeps the body nearer its true vertices than 1 (which follows
+  /// the scan's noise) and nearer the scan than 0.1 (docs/RESULTS.md, "Design decisions").
   double minimal_scan_weight = 0.3;
   /// Step 4 removes from every frame's coordinates what its posture alone changes, Δ_i of the
   /// template posed by the frame's step-2 posture, before projecting, and puts it back on the
