@@ -308,8 +308,8 @@ class Context {
     Trained t;
     t.ours = std::move(m.ours);
     t.sscape = std::move(*m.sscape);
-    t.info = {{"ours_file", (tm.cache / "ours.npz").string()},
-              {"sscape_file", (tm.cache / "sscape.npz").string()},
+    t.info = {{"ours_file", m.ours_file.string()},
+              {"sscape_file", m.sscape_file.string()},
               {"train_subjects", subjects}};
     t.info["cached"] = cached;
     t.info["ours"] = {{"components", t.ours.training.value("components", 0)},

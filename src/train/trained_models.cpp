@@ -41,11 +41,15 @@ TrainOptions labelled(const TrainOptions& to, const std::string& method) {
 TrainedModels train_models(const std::function<const Database&()>& database,
                            const TrainedModelsOptions& o) {
   TrainedModels m;
+  if (!o.cache.empty()) {
+    m.ours_file = o.cache / "ours.npz";
+    if (o.sscape) m.sscape_file = o.cache / "sscape.npz";
+  }
   if (cache_holds(o)) {
     m.cached = true;
-    m.ours = read_model(o.cache / "ours.npz");
+    m.ours = read_model(m.ours_file);
     if (o.sscape) {
-      m.sscape = read_sscape_model(o.cache / "sscape.npz");
+      m.sscape = read_sscape_model(m.sscape_file);
       if (m.sscape->topology != m.ours.topology)
         throw InvalidInput("cached models in " + o.cache.string() + " disagree in topology");
     }
@@ -64,8 +68,8 @@ TrainedModels train_models(const std::function<const Database&()>& database,
   }
   if (!o.cache.empty()) {
     fs::create_directories(o.cache);
-    write_model(m.ours, o.cache / "ours.npz");
-    if (m.sscape) write_sscape_model(*m.sscape, o.cache / "sscape.npz");
+    write_model(m.ours, m.ours_file);
+    if (m.sscape) write_sscape_model(*m.sscape, m.sscape_file);
     write_text_atomic(o.cache / "key.json", o.key.dump(2) + "\n");  // last: marks them complete
   }
   return m;

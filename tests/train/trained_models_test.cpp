@@ -41,7 +41,10 @@ TEST(TrainedModels, TrainedOnceThenReadFromTheCacheUntilTheKeyChanges) {
             std::string::npos)
       << first.ours_summary;
   EXPECT_FALSE(first.sscape_summary.empty());
-  for (const char* f : {"ours.npz", "sscape.npz", "key.json"}) EXPECT_TRUE(fs::exists(o.cache / f));
+  EXPECT_TRUE(fs::exists(first.ours_file));
+  EXPECT_TRUE(fs::exists(first.sscape_file));
+  EXPECT_TRUE(fs::exists(o.cache / "key.json"));
+  EXPECT_EQ(first.ours_file.parent_path(), o.cache);
 
   const TrainedModels second = train_models(database, o);
   EXPECT_TRUE(second.cached);

@@ -37,6 +37,8 @@ struct TrainedModels {
   Model ours;
   std::optional<SscapeModelFile> sscape;  ///< when TrainedModelsOptions::sscape
   bool cached = false;                    ///< read from the cache folder
+  /// The models' files in the cache folder (empty without one).
+  std::filesystem::path ours_file, sscape_file;
   /// Training summaries for people (empty when read from the cache).
   std::string ours_summary, sscape_summary;
   /// Wall seconds of each training (0 when read from the cache).
