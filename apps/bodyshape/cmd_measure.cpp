@@ -56,7 +56,7 @@ MeasureTemplate assets_template(const BodyFactory& factory, const std::string& r
   t.source = "MakeHuman assets";
   const TopologyData d = topology_data(factory, resolution);
   t.num_vertices = d.weights.rows();
-  t.measurement = make_measurement_template(d.F, d.weights, d.landmarks);
+  t.measurement = measurement_template(d);
   if (rig) t.rig = subject_template(factory, make_subject(factory, ShapeParameters{}), resolution);
   return t;
 }

@@ -3,43 +3,69 @@
 #include <algorithm>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/skeleton/skeleton.h"
 
 namespace bodyshape {
 
 namespace {
-constexpr int kLowerBack = 0;  // bone order of skeleton.h (DESIGN §3, depth first)
-constexpr int kUpperBack = 1;
+// The trunk a tape measure goes round: the spine's bones, and at the hip level the pelvis and
+// the tops of the thighs (the widest level of the buttocks lies where the skinning gives the
+// vertices to the thighs: a section of the spine's faces alone ends there, and its hull changed
+// by 4 mm of girth per mm of height).
+bool trunk_bone(int b) {
+  return b == bone::kLowerBack || b == bone::kUpperBack || b == bone::kHipL || b == bone::kHipR ||
+         b == bone::kThighL || b == bone::kThighR;
+}
 }  // namespace
 
+MeasurementLevel vertex_level(int v) {
+  return MeasurementLevel{v, v, 0.0};
+}
+
 MeasurementTemplate make_measurement_template(const Faces& faces, const SkinWeights& weights,
-                                              const TemplateLandmarks& landmarks) {
+                                              const MeasurementLevel& chest,
+                                              const MeasurementLevel& waist,
+                                              const MeasurementLevel& hip) {
   if (weights.cols() != 17) {
     throw InvalidInput("measurement template: weights must have 17 columns (the 17 bones), not " +
                        std::to_string(weights.cols()));
   }
-  if (landmarks.num_vertices != weights.rows()) {
-    throw InvalidInput("measurement template: landmarks are for " +
-                       std::to_string(landmarks.num_vertices) + " vertices, weights for " +
-                       std::to_string(weights.rows()));
+  for (const MeasurementLevel* l : {&chest, &waist, &hip}) {
+    if (l->a < 0 || l->b < 0 || l->a >= weights.rows() || l->b >= weights.rows() ||
+        !(l->t >= 0 && l->t <= 1)) {
+      throw InvalidInput("measurement template: a level's vertices are outside the " +
+                         std::to_string(weights.rows()) + " vertices or its t outside [0, 1]");
+    }
   }
   const std::vector<int> dominant = dominant_bones(weights);
-  std::vector<char> torso(static_cast<size_t>(weights.rows()), 0);
-  for (size_t v = 0; v < dominant.size(); ++v)
-    torso[v] = (dominant[v] == kLowerBack || dominant[v] == kUpperBack);
+  std::vector<char> trunk(static_cast<size_t>(weights.rows()), 0);
+  for (size_t v = 0; v < dominant.size(); ++v) trunk[v] = trunk_bone(dominant[v]);
   MeasurementTemplate t;
   t.faces = faces;
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     if (faces.row(f).maxCoeff() >= weights.rows() || faces.row(f).minCoeff() < 0) {
       throw InvalidInput("measurement template: face " + std::to_string(f) + " out of range");
     }
-    if (torso[size_t(faces(f, 0))] && torso[size_t(faces(f, 1))] && torso[size_t(faces(f, 2))]) {
+    if (trunk[size_t(faces(f, 0))] && trunk[size_t(faces(f, 1))] && trunk[size_t(faces(f, 2))]) {
       t.torso_faces.push_back(static_cast<int>(f));
     }
   }
-  t.chest_level = landmarks.chest_level;
-  t.waist_level = landmarks.waist_level;
-  t.hip_level = landmarks.hip_level;
+  t.chest = chest;
+  t.waist = waist;
+  t.hip = hip;
   return t;
+}
+
+MeasurementTemplate make_measurement_template(const Faces& faces, const SkinWeights& weights,
+                                              const TemplateLandmarks& landmarks) {
+  if (landmarks.num_vertices != weights.rows()) {
+    throw InvalidInput("measurement template: landmarks are for " +
+                       std::to_string(landmarks.num_vertices) + " vertices, weights for " +
+                       std::to_string(weights.rows()));
+  }
+  return make_measurement_template(faces, weights, vertex_level(landmarks.chest_level),
+                                   vertex_level(landmarks.waist_level),
+                                   vertex_level(landmarks.hip_level));
 }
 
 std::vector<Eigen::Vector2d> horizontal_section(const Vertices& V, const Faces& F,
@@ -93,8 +119,8 @@ Measurements measure_standard_posture(const Vertices& V, const MeasurementTempla
     throw InvalidInput("measure: the mesh has " + std::to_string(V.rows()) +
                        " vertices, fewer than the template topology needs");
   }
-  for (int lv : {t.chest_level, t.waist_level, t.hip_level}) {
-    if (lv < 0 || lv >= V.rows())
+  for (const MeasurementLevel* l : {&t.chest, &t.waist, &t.hip}) {
+    if (l->a < 0 || l->b < 0 || l->a >= V.rows() || l->b >= V.rows())
       throw InvalidInput("measure: measurement level vertex out of range");
   }
   if (!V.allFinite()) throw InvalidInput("measure: non-finite vertex positions");
@@ -108,15 +134,15 @@ Measurements measure_standard_posture(const Vertices& V, const MeasurementTempla
     }
   }
   m.height = hi - lo;
-  auto girth = [&](int level, const char* name) {
-    const auto pts = horizontal_section(V, t.faces, t.torso_faces, V(level, 1));
+  auto girth = [&](const MeasurementLevel& level, const char* name) {
+    const auto pts = horizontal_section(V, t.faces, t.torso_faces, level.height(V));
     if (pts.size() < 3)
       throw InvalidInput(std::string("measure: the ") + name + " plane misses the torso");
     return convex_hull_perimeter(pts);
   };
-  m.chest = girth(t.chest_level, "chest");
-  m.waist = girth(t.waist_level, "waist");
-  m.hip = girth(t.hip_level, "hip");
+  m.chest = girth(t.chest, "chest");
+  m.waist = girth(t.waist, "waist");
+  m.hip = girth(t.hip, "hip");
   return m;
 }
 

@@ -271,10 +271,7 @@ nlohmann::json describe_model_json(const Model& m) {
   j["landmark_model"] = {{"radii_m", std::vector<double>(m.landmark_model.radii.data(),
                                                          m.landmark_model.radii.data() +
                                                              m.landmark_model.radii.size())}};
-  j["measurement"] = {{"chest_level", m.measurement.chest_level},
-                      {"waist_level", m.measurement.waist_level},
-                      {"hip_level", m.measurement.hip_level},
-                      {"torso_faces", m.measurement.torso_faces.size()}};
+  j["measurement"] = model_file::measurement_json(m.measurement);
   j["training"] = m.training;
   return j;
 }
@@ -303,9 +300,7 @@ std::string describe_model(const Model& m) {
   for (int k = 0; k < kNumJoints; ++k)
     o << "  " << kJointNames[size_t(k)] << ": " << J(k, 0) << " " << J(k, 1) << " " << J(k, 2)
       << "\n";
-  o << "measurement: chest level vertex " << m.measurement.chest_level << ", waist "
-    << m.measurement.waist_level << ", hip " << m.measurement.hip_level << ", "
-    << m.measurement.torso_faces.size() << " torso faces\n";
+  o << "measurement: " << model_file::measurement_line(m.measurement) << "\n";
   if (!m.training.is_object()) {
     o << "training: (none recorded)\n";
     return o.str();

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <sstream>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/landmarks/landmarks.h"
@@ -200,9 +201,15 @@ void read_template(const ArrayReader& a, const nlohmann::json& meta, const std::
 }
 
 void add_measurement(NpzWriter& w, const MeasurementTemplate& M) {
-  RowMatrixi levels(1, 3);
-  levels << M.chest_level, M.waist_level, M.hip_level;
-  w.add_int("measurement_levels", levels, true);
+  RowMatrixi levels(3, 2);
+  Eigen::RowVector3d t;
+  int k = 0;
+  for (const MeasurementLevel* l : {&M.chest, &M.waist, &M.hip}) {
+    levels.row(k) << l->a, l->b;
+    t(k++) = l->t;
+  }
+  w.add_int("measurement_levels", levels);
+  w.add("measurement_level_t", t, true);
   w.add_int("measurement_torso_faces",
             Eigen::Map<const RowMatrixi>(M.torso_faces.data(), 1,
                                          static_cast<Eigen::Index>(M.torso_faces.size())),
@@ -212,12 +219,41 @@ void add_measurement(NpzWriter& w, const MeasurementTemplate& M) {
 MeasurementTemplate read_measurement(const ArrayReader& a, const Faces& F) {
   MeasurementTemplate M;
   M.faces = F;
-  const Eigen::VectorXi levels = a.int_vector("measurement_levels", 3);
-  M.chest_level = levels(0);
-  M.waist_level = levels(1);
-  M.hip_level = levels(2);
+  const RowMatrixi levels = a.ints("measurement_levels", 3, 2);
+  const Eigen::VectorXd t = a.vector("measurement_level_t", 3);
+  int k = 0;
+  for (MeasurementLevel* l : {&M.chest, &M.waist, &M.hip}) {
+    *l = MeasurementLevel{levels(k, 0), levels(k, 1), t(k)};
+    ++k;
+  }
   M.torso_faces = to_std(a.int_vector("measurement_torso_faces", -1));
   return M;
+}
+
+nlohmann::json measurement_json(const MeasurementTemplate& m) {
+  nlohmann::json j;
+  auto level = [](const MeasurementLevel& l) {
+    return nlohmann::json{{"vertices", {l.a, l.b}}, {"t", l.t}};
+  };
+  j["chest_level"] = level(m.chest);
+  j["waist_level"] = level(m.waist);
+  j["hip_level"] = level(m.hip);
+  j["trunk_faces"] = m.torso_faces.size();
+  return j;
+}
+
+std::string measurement_line(const MeasurementTemplate& m) {
+  std::ostringstream o;
+  auto level = [&](const char* name, const MeasurementLevel& l) {
+    o << name << " level " << l.a;
+    if (l.b != l.a) o << "–" << l.b << " at " << l.t;
+    o << ", ";
+  };
+  level("chest", m.chest);
+  level("waist", m.waist);
+  level("hip", m.hip);
+  o << m.torso_faces.size() << " trunk faces";
+  return o.str();
 }
 
 void validate_regressor(const JointRegressor& r, Eigen::Index n, const std::string& what) {
@@ -236,8 +272,11 @@ void validate_regressor(const JointRegressor& r, Eigen::Index n, const std::stri
 
 void validate_measurement(const MeasurementTemplate& M, Eigen::Index n, const Faces& F,
                           const std::string& what) {
-  for (int lvl : {M.chest_level, M.waist_level, M.hip_level}) {
-    if (lvl < 0 || lvl >= n) throw InvalidInput(what + ": measurement level vertex out of range");
+  for (const MeasurementLevel* l : {&M.chest, &M.waist, &M.hip}) {
+    if (l->a < 0 || l->a >= n || l->b < 0 || l->b >= n)
+      throw InvalidInput(what + ": measurement level vertex out of range");
+    if (!(l->t >= 0 && l->t <= 1))
+      throw InvalidInput(what + ": measurement level t outside [0, 1]");
   }
   for (int f : M.torso_faces) {
     if (f < 0 || f >= F.rows()) throw InvalidInput(what + ": measurement torso face out of range");
@@ -274,7 +313,8 @@ std::vector<std::pair<std::string, std::vector<std::int64_t>>> template_array_sh
 
 std::vector<std::pair<std::string, std::vector<std::int64_t>>> measurement_array_shapes(
     const MeasurementTemplate& m) {
-  return {{"measurement_levels", {3}},
+  return {{"measurement_levels", {3, 2}},
+          {"measurement_level_t", {3}},
           {"measurement_torso_faces", {static_cast<std::int64_t>(m.torso_faces.size())}}};
 }
 
@@ -283,7 +323,8 @@ nlohmann::json array_list(
   nlohmann::json arrays = nlohmann::json::object();
   for (const auto& [name, shape] : shapes) {
     const bool integer = name == "template_F" || name == "landmark_vertex" ||
-                         name == "first_neighbor" || name.rfind("measurement_", 0) == 0;
+                         name == "first_neighbor" ||
+                         (name.rfind("measurement_", 0) == 0 && name != "measurement_level_t");
     arrays[name] = {{"shape", shape}, {"dtype", integer ? "<i4" : "<f8"}};
   }
   return arrays;

@@ -74,9 +74,14 @@ void add_template(NpzWriter& w, const RiggedTemplate& t, const JointRegressor& r
 void read_template(const ArrayReader& a, const nlohmann::json& meta, const std::string& where,
                    RiggedTemplate& t, JointRegressor& regressor);
 
-/// measurement_levels and measurement_torso_faces (`faces` is the template's F, not stored).
+/// measurement_levels, measurement_level_t and measurement_torso_faces (`faces` is the
+/// template's F, not stored).
 void add_measurement(NpzWriter& w, const MeasurementTemplate& m);
 MeasurementTemplate read_measurement(const ArrayReader& a, const Faces& F);
+/// The measurement template for `describe`: levels (vertices a, b and t) and the trunk's size.
+nlohmann::json measurement_json(const MeasurementTemplate& m);
+/// The same on one line ("chest level 15–16 at 0.40, …, 520 trunk faces").
+std::string measurement_line(const MeasurementTemplate& m);
 
 /// InvalidInput "<what>: ..." for a regressor that is not 18 × n or has non-finite weights, or a
 /// measurement template that does not fit the template (levels, faces).

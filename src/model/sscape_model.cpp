@@ -178,10 +178,7 @@ nlohmann::json describe_sscape_model_json(const SscapeModelFile& m) {
   for (int k = 0; k < kNumJoints; ++k)
     joints[std::string(kJointNames[size_t(k)])] = {J(k, 0), J(k, 1), J(k, 2)};
   j["joints"] = joints;
-  j["measurement"] = {{"chest_level", m.measurement.chest_level},
-                      {"waist_level", m.measurement.waist_level},
-                      {"hip_level", m.measurement.hip_level},
-                      {"torso_faces", m.measurement.torso_faces.size()}};
+  j["measurement"] = model_file::measurement_json(m.measurement);
   j["training"] = m.training;
   return j;
 }
@@ -210,9 +207,7 @@ std::string describe_sscape_model(const SscapeModelFile& m) {
   for (int k = 0; k < kNumJoints; ++k)
     o << "  " << kJointNames[size_t(k)] << ": " << J(k, 0) << " " << J(k, 1) << " " << J(k, 2)
       << "\n";
-  o << "measurement: chest level vertex " << m.measurement.chest_level << ", waist "
-    << m.measurement.waist_level << ", hip " << m.measurement.hip_level << ", "
-    << m.measurement.torso_faces.size() << " torso faces\n";
+  o << "measurement: " << model_file::measurement_line(m.measurement) << "\n";
   o << "training:\n";
   if (m.training.is_object()) {
     for (const auto& [key, value] : m.training.items())

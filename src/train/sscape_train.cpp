@@ -53,8 +53,7 @@ SscapeTrainResult train_sscape_model(const Database& db, const TrainOptions& opt
 
   // Built from the same topology data as train_model's, so both report the same measurements.
   t0 = Clock::now();
-  m.measurement =
-      make_measurement_template(stage.rigged.F, stage.rigged.weights, stage.topo.landmarks);
+  m.measurement = measurement_template(stage.topo);
   report("measurement", 1, 1);
   result.stage_seconds.emplace_back("measurement", seconds_since(t0));
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <numeric>
 #include <set>
 #include <sstream>
 
@@ -22,10 +23,27 @@
 namespace bodyshape {
 namespace {
 
-int nearest_vertex(const Vertices& V, const Eigen::RowVector3d& p) {
-  Eigen::Index best = 0;
-  (V.rowwise() - p).rowwise().squaredNorm().minCoeff(&best);
-  return static_cast<int>(best);
+// The plane through the hm08 point p on a proxy V: between the nearest proxy vertex at or above
+// p's height and the nearest below it, of the 8 nearest to p (MeasurementLevel).
+MeasurementLevel interpolated_level(const Vertices& V, const Eigen::RowVector3d& p) {
+  const Eigen::VectorXd d2 = (V.rowwise() - p).rowwise().squaredNorm();
+  std::vector<int> order(static_cast<size_t>(V.rows()));
+  std::iota(order.begin(), order.end(), 0);
+  const size_t k = std::min<size_t>(8, order.size());
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(k), order.end(),
+                    [&](int a, int b) { return d2(a) < d2(b); });
+  int above = -1, below = -1;
+  for (size_t i = 0; i < k; ++i) {
+    const int v = order[i];
+    if (V(v, 1) >= p(1)) {
+      if (above < 0) above = v;
+    } else if (below < 0) {
+      below = v;
+    }
+  }
+  if (above < 0 || below < 0) return vertex_level(order[0]);
+  const double t = (V(above, 1) - p(1)) / (V(above, 1) - V(below, 1));
+  return MeasurementLevel{above, below, t};
 }
 
 }  // namespace
@@ -55,20 +73,27 @@ TopologyData topology_data(const BodyFactory& factory, const std::string& topolo
   const TemplateLandmarks& hm08 = hm08_landmarks();
   if (topology == "full") {
     d.landmarks = hm08;
+    d.chest = vertex_level(hm08.chest_level);
+    d.waist = vertex_level(hm08.waist_level);
+    d.hip = vertex_level(hm08.hip_level);
     return d;
   }
   // A proxy: subject_template already mapped the 14 landmarks to their nearest proxy vertices
-  // on the neutral base body; the measurement levels are mapped the same way here.
+  // on the neutral base body; the measurement planes are put through the hm08 level vertices.
   d.landmarks.topology = topology;
   d.landmarks.num_vertices = static_cast<int>(t.V.rows());
   d.landmarks.vertex = t.landmark_vertex;
   const ProxyFit& fit = factory.proxy(factory.proxy_path(topology.substr(6)));
   const Vertices& base = factory.model().base_mesh().V;
   const Mesh base_fit = fit_proxy_mesh(fit, base);
-  d.landmarks.chest_level = nearest_vertex(base_fit.V, base.row(hm08.chest_level));
-  d.landmarks.waist_level = nearest_vertex(base_fit.V, base.row(hm08.waist_level));
-  d.landmarks.hip_level = nearest_vertex(base_fit.V, base.row(hm08.hip_level));
+  d.chest = interpolated_level(base_fit.V, base.row(hm08.chest_level));
+  d.waist = interpolated_level(base_fit.V, base.row(hm08.waist_level));
+  d.hip = interpolated_level(base_fit.V, base.row(hm08.hip_level));
   return d;
+}
+
+MeasurementTemplate measurement_template(const TopologyData& topo) {
+  return make_measurement_template(topo.F, topo.weights, topo.chest, topo.waist, topo.hip);
 }
 
 WeightsMethod parse_weights_method(const std::string& name) {
@@ -352,7 +377,7 @@ TrainResult train_model(const Database& db, const TrainOptions& options) {
 
   // --- e. The measurement template (DESIGN §10). ---
   t0 = Clock::now();
-  model.measurement = make_measurement_template(t.F, t.weights, topo.landmarks);
+  model.measurement = measurement_template(topo);
   report("measurement", 1, 1);
   stage_done("measurement", t0);
 

@@ -67,8 +67,7 @@ TEST(MeasureCli, MeasuresAProxyBodyWithItsModelOrItsResolution) {
   // Without a model: the proxy's template from the assets, the same levels as training's.
   const BodyFactory factory(testing::makehuman_dir());
   const TopologyData topo = topology_data(factory, model.topology);
-  const Measurements from_assets = measure_standard_posture(
-      body.V, make_measurement_template(topo.F, topo.weights, topo.landmarks));
+  const Measurements from_assets = measure_standard_posture(body.V, measurement_template(topo));
   ASSERT_EQ(testing::run_cli("measure " + mesh + " --resolution " + model.topology + " --assets " +
                                  testing::makehuman_dir().string(),
                              &out),

@@ -78,5 +78,43 @@ TEST(Measure, StandardPostureMeasurementsOfASyntheticTorso) {
   EXPECT_THROW(measure_standard_posture(V.topRows(10), t), InvalidInput);
 }
 
+// The pelvis and thighs are trunk (the hip level lies where the skinning gives the vertices to
+// the thighs), the arms are not; a plane between two vertices lies at (1 − t)·y(a) + t·y(b): a
+// frustum whose girth grows with height measures the girth of that height.
+TEST(Measure, PlanesBetweenVerticesAndTheThighsInTheTrunk) {
+  const double a = 0.15, b = 0.1, h = 1.7;
+  Mesh c = cylinder(a, b, h, 200, 17);
+  const double y0 = c.V.col(1).minCoeff();
+  for (Eigen::Index v = 0; v < c.V.rows(); ++v) {
+    const double grow = 1 + 0.5 * (c.V(v, 1) - y0);
+    c.V(v, 0) *= grow;
+    c.V(v, 2) *= grow;
+  }
+  SkinWeights W(c.V.rows(), 17);  // the lower half to the left thigh, the rest to lower_back
+  for (Eigen::Index v = 0; v < c.V.rows(); ++v) W.insert(v, c.V(v, 1) - y0 < 0.8 ? 10 : 0) = 1.0;
+  W.makeCompressed();
+  const int ring5 = 200 * 5, ring6 = 200 * 6, ring11 = 200 * 11;
+  const MeasurementLevel hip{ring5, ring6, 0.25};
+  const MeasurementTemplate t =
+      make_measurement_template(c.F, W, vertex_level(ring11), vertex_level(ring11), hip);
+  EXPECT_EQ(t.torso_faces.size(), size_t(c.F.rows()));
+  const double y = 0.75 * c.V(ring5, 1) + 0.25 * c.V(ring6, 1);
+  EXPECT_NEAR(hip.height(c.V), y, 1e-12);
+  const double grow = 1 + 0.5 * (y - y0);
+  EXPECT_NEAR(measure_standard_posture(c.V, t).hip / ramanujan(a * grow, b * grow), 1.0, 0.01);
+  // The same lower half given to a forearm is left out: the hip plane finds no trunk.
+  SkinWeights W2(c.V.rows(), 17);
+  for (Eigen::Index v = 0; v < c.V.rows(); ++v) W2.insert(v, c.V(v, 1) - y0 < 0.8 ? 5 : 0) = 1.0;
+  const MeasurementTemplate t2 =
+      make_measurement_template(c.F, W2, vertex_level(ring11), vertex_level(ring11), hip);
+  EXPECT_THROW(measure_standard_posture(c.V, t2), InvalidInput);
+  // A level outside the vertices or with t outside [0, 1] is refused.
+  EXPECT_THROW(make_measurement_template(c.F, W, vertex_level(ring11), vertex_level(ring11),
+                                         MeasurementLevel{ring5, ring6, 1.5}),
+               InvalidInput);
+  EXPECT_THROW(make_measurement_template(c.F, W, vertex_level(-1), vertex_level(ring11), hip),
+               InvalidInput);
+}
+
 }  // namespace
 }  // namespace bodyshape

@@ -86,9 +86,9 @@ TEST(Model, RoundTripIsExact) {
   EXPECT_EQ(a.landmark_model.reference, b.landmark_model.reference);
   EXPECT_EQ(a.measurement.faces, b.measurement.faces);
   EXPECT_EQ(a.measurement.torso_faces, b.measurement.torso_faces);
-  EXPECT_EQ(a.measurement.chest_level, b.measurement.chest_level);
-  EXPECT_EQ(a.measurement.waist_level, b.measurement.waist_level);
-  EXPECT_EQ(a.measurement.hip_level, b.measurement.hip_level);
+  EXPECT_EQ(a.measurement.chest, b.measurement.chest);
+  EXPECT_EQ(a.measurement.waist, b.measurement.waist);
+  EXPECT_EQ(a.measurement.hip, b.measurement.hip);
   EXPECT_EQ(a.training, b.training);
   // Writing the read model again gives the same members byte for byte.
   testing::TempDir t;
@@ -120,7 +120,7 @@ import numpy as np
 p = sys.argv[1]
 m = np.load(p)
 meta = json.loads(zipfile.ZipFile(p).read("meta.json"))
-assert meta["format"] == "bodyshape-model" and meta["version"] == 1
+assert meta["format"] == "bodyshape-model" and meta["version"] == 2
 assert sorted(meta["arrays"]) == sorted(k for k in m.files if k != "meta.json")
 for k, v in meta["arrays"].items():
     assert list(m[k].shape) == v["shape"] and m[k].dtype.str == v["dtype"], k
@@ -167,10 +167,11 @@ TEST(Model, CorruptFilesFailCleanly) {
   // Another format version, another format.
   const NpzReader r(f.model_file);
   nlohmann::json meta = nlohmann::json::parse(r.text("meta.json"));
-  meta["version"] = 2;
+  const int other = Model::kFormatVersion + 1;
+  meta["version"] = other;
   rewrite(f.model_file, t / "v2.npz", "", nullptr, meta.dump());
-  EXPECT_NE(read_error(t / "v2.npz").find("version 2"), std::string::npos);
-  meta["version"] = 1;
+  EXPECT_NE(read_error(t / "v2.npz").find("version " + std::to_string(other)), std::string::npos);
+  meta["version"] = Model::kFormatVersion;
   meta["format"] = "something-else";
   rewrite(f.model_file, t / "other.npz", "", nullptr, meta.dump());
   EXPECT_NE(read_error(t / "other.npz").find("format"), std::string::npos);

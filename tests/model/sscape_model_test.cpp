@@ -64,9 +64,9 @@ TEST(SscapeModelFile, RoundTripIsExact) {
   EXPECT_EQ(r.sscape.num_samples, m.sscape.num_samples);
   EXPECT_EQ(r.measurement.faces, m.measurement.faces);
   EXPECT_EQ(r.measurement.torso_faces, m.measurement.torso_faces);
-  EXPECT_EQ(r.measurement.chest_level, m.measurement.chest_level);
-  EXPECT_EQ(r.measurement.waist_level, m.measurement.waist_level);
-  EXPECT_EQ(r.measurement.hip_level, m.measurement.hip_level);
+  EXPECT_EQ(r.measurement.chest, m.measurement.chest);
+  EXPECT_EQ(r.measurement.waist, m.measurement.waist);
+  EXPECT_EQ(r.measurement.hip, m.measurement.hip);
   EXPECT_EQ(r.training, m.training);
   // The same body from the same coefficients.
   const Eigen::VectorXd c = 0.5 * m.sscape.variances.cwiseSqrt();
@@ -91,10 +91,12 @@ TEST(SscapeModelFile, CorruptAndMismatchedKindsAreRejected) {
   // Another version, a missing array, a bad count, truncation, not a zip.
   const NpzReader r(t / "s.npz");
   nlohmann::json meta = nlohmann::json::parse(r.text("meta.json"));
-  meta["version"] = 2;
+  const int other = SscapeModelFile::kFormatVersion + 1;
+  meta["version"] = other;
   rewrite(t / "s.npz", t / "v2.npz", "", meta.dump());
-  EXPECT_NE(read_error(t / "v2.npz", sscape).find("version 2"), std::string::npos);
-  meta["version"] = 1;
+  EXPECT_NE(read_error(t / "v2.npz", sscape).find("version " + std::to_string(other)),
+            std::string::npos);
+  meta["version"] = SscapeModelFile::kFormatVersion;
   meta["num_components"] = 999;
   rewrite(t / "s.npz", t / "count.npz", "", meta.dump());
   EXPECT_NE(read_error(t / "count.npz", sscape).find("num_components"), std::string::npos);

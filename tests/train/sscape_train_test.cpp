@@ -36,9 +36,9 @@ TEST(SscapeModelFile, SharesTheMainModelsParts) {
   EXPECT_EQ(s.sscape.rigged.landmark_vertex, m.rigged.landmark_vertex);
   EXPECT_EQ(s.sscape.rigged.F, m.rigged.F);
   EXPECT_EQ(s.measurement.torso_faces, m.measurement.torso_faces);
-  EXPECT_EQ(s.measurement.chest_level, m.measurement.chest_level);
-  EXPECT_EQ(s.measurement.waist_level, m.measurement.waist_level);
-  EXPECT_EQ(s.measurement.hip_level, m.measurement.hip_level);
+  EXPECT_EQ(s.measurement.chest, m.measurement.chest);
+  EXPECT_EQ(s.measurement.waist, m.measurement.waist);
+  EXPECT_EQ(s.measurement.hip, m.measurement.hip);
   EXPECT_EQ(s.sscape.num_samples, 8);  // the 8 standard-posture meshes, not all 24
   EXPECT_GE(s.sscape.variances.sum() / s.sscape.total_variance, 0.97);
   EXPECT_EQ(s.training["method"], "sscape");

@@ -10,6 +10,7 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/model/model.h"
+#include "bodyshape/synth/clothes.h"
 #include "test_util.h"
 #include "train/train_fixtures.h"
 
@@ -62,9 +63,9 @@ TEST(Model, TrainingOnASmallDatabase) {
   EXPECT_EQ(m.rigged.landmark_vertex, ref.landmark_vertex);
   EXPECT_EQ(dense(m.rigged.weights), dense(ref.weights));
   // Measurement levels of the proxy are ordered like the body's: chest above waist above hips.
-  const auto y = [&](int v) { return m.rigged.V(v, 1); };
-  EXPECT_GT(y(m.measurement.chest_level), y(m.measurement.waist_level));
-  EXPECT_GT(y(m.measurement.waist_level), y(m.measurement.hip_level));
+  const auto y = [&](const MeasurementLevel& l) { return l.height(m.rigged.V); };
+  EXPECT_GT(y(m.measurement.chest), y(m.measurement.waist));
+  EXPECT_GT(y(m.measurement.waist), y(m.measurement.hip));
   EXPECT_FALSE(m.measurement.torso_faces.empty());
   // Every training mesh projects into the space and back to finite coordinates.
   const Mesh first = read_mesh(f.db.meshes[1].file);
@@ -122,7 +123,8 @@ TEST(Model, CliTrainAndInspect) {
   EXPECT_EQ(j["landmarks"]["navel"]["vertex"],
             f.trained.model.rigged.landmark_vertex[size_t(landmark_index("navel"))]);
   ASSERT_EQ(testing::run_cli("inspect \"" + model + "\"", &out), 0) << out;
-  EXPECT_NE(out.find("format version 1"), std::string::npos) << out;
+  EXPECT_NE(out.find("format version " + std::to_string(Model::kFormatVersion)), std::string::npos)
+      << out;
   EXPECT_NE(out.find("head_top"), std::string::npos) << out;
   EXPECT_NE(out.find("subjects: 0-2\n"), std::string::npos) << out;
   // Bad subject lists and values: a clear error, no model.
@@ -139,6 +141,31 @@ TEST(Model, CliTrainAndInspect) {
   std::ofstream(t / "junk.npz") << "junk";
   EXPECT_EQ(testing::run_cli("inspect \"" + (t / "junk.npz").string() + "\"", &out), 1);
   EXPECT_NE(out.find("junk.npz"), std::string::npos) << out;
+}
+
+// A proxy's measurement planes lie where the hm08 body's do: on the neutral base body, at the
+// height of the hm08 level vertices (not at the nearest proxy vertex, up to 4 cm away).
+TEST(Model, ProxyMeasurementPlanesPassThroughTheHm08LevelVertices) {
+  const Fixture& f = fixture();
+  const TopologyData topo = topology_data(*f.factory, "proxy:female1605");
+  const ProxyFit& fit = f.factory->proxy(f.factory->proxy_path("female1605"));
+  const Vertices& base = f.factory->model().base_mesh().V;
+  const Vertices proxy = fit_proxy_mesh(fit, base).V;
+  const TemplateLandmarks& hm08 = hm08_landmarks();
+  const std::pair<const MeasurementLevel*, int> levels[] = {{&topo.chest, hm08.chest_level},
+                                                            {&topo.waist, hm08.waist_level},
+                                                            {&topo.hip, hm08.hip_level}};
+  for (const auto& [level, vertex] : levels) {
+    EXPECT_GE(level->t, 0.0);
+    EXPECT_LE(level->t, 1.0);
+    EXPECT_NEAR(level->height(proxy), base(vertex, 1), 1e-9);
+    // Both vertices are near the hm08 vertex (the proxy's edges are about 3 cm long).
+    EXPECT_LT((proxy.row(level->a) - base.row(vertex)).norm(), 0.06);
+    EXPECT_LT((proxy.row(level->b) - base.row(vertex)).norm(), 0.06);
+  }
+  // The full body's planes are its own level vertices.
+  const TopologyData full = topology_data(*f.factory, "full");
+  EXPECT_EQ(full.hip, vertex_level(hm08.hip_level));
 }
 
 // Bone heat weights on the trained template (an option beside the asset weights): a valid

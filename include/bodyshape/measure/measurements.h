@@ -13,18 +13,40 @@
 
 namespace bodyshape {
 
-/// What a template topology needs for measuring: its faces, which of them are torso faces, and
-/// the vertices whose heights define the chest, waist and hip planes.
-struct MeasurementTemplate {
-  Faces faces;                   ///< #F × 3, the template's faces
-  std::vector<int> torso_faces;  ///< faces whose three vertices are all torso vertices
-  int chest_level = -1;          ///< vertex at the bust line
-  int waist_level = -1;          ///< vertex at the narrowest level above the navel
-  int hip_level = -1;            ///< vertex at the widest level of the buttocks
+/// The height of a measurement plane on a template body: (1 − t)·y(a) + t·y(b) of two vertices
+/// (a = b, t = 0 on the hm08 body, whose level vertices define the planes). A coarse template (a
+/// proxy, 3 cm between vertices) interpolates between the vertices below and above the hm08
+/// vertex, so that its plane lies where the hm08 body's does: its nearest vertex lay up to 4 cm
+/// away (female1605's hip), where the girth changes by 2–4 mm per mm of height.
+struct MeasurementLevel {
+  int a = -1, b = -1;  ///< template vertices
+  double t = 0;        ///< in [0, 1]
+  double height(const Vertices& V) const { return (1 - t) * V(a, 1) + t * V(b, 1); }
+  bool operator==(const MeasurementLevel&) const = default;
 };
 
-/// Torso = vertices whose dominant bone of the 17 is lower_back or upper_back (so the arms are
-/// excluded, DESIGN §10). `weights` is #V × 17 in the bone order of skeleton.h.
+/// The level of one vertex (a = b = v, t = 0).
+MeasurementLevel vertex_level(int v);
+
+/// What a template topology needs for measuring: its faces, which of them the tape goes round,
+/// and the heights of the chest, waist and hip planes.
+struct MeasurementTemplate {
+  Faces faces;                   ///< #F × 3, the template's faces
+  std::vector<int> torso_faces;  ///< faces whose three vertices are all trunk vertices
+  MeasurementLevel chest;        ///< the bust line
+  MeasurementLevel waist;        ///< the narrowest level above the navel
+  MeasurementLevel hip;          ///< the widest level of the buttocks
+};
+
+/// Trunk = vertices whose dominant bone of the 17 is lower_back, upper_back, hip or thigh (the
+/// arms are excluded, DESIGN §10). `weights` is #V × 17 in the bone order of skeleton.h.
+/// InvalidInput for a level vertex outside the weights' rows or t outside [0, 1].
+MeasurementTemplate make_measurement_template(const Faces& faces, const SkinWeights& weights,
+                                              const MeasurementLevel& chest,
+                                              const MeasurementLevel& waist,
+                                              const MeasurementLevel& hip);
+
+/// With the levels of a template's own level vertices (`landmarks.chest_level` etc.).
 MeasurementTemplate make_measurement_template(const Faces& faces, const SkinWeights& weights,
                                               const TemplateLandmarks& landmarks);
 

@@ -26,7 +26,7 @@ inline constexpr const char* kModelFormatName = "bodyshape-model";
 struct Model {
   /// Version of the file layout (meta.json "version"). Bump it whenever an array changes name,
   /// shape or meaning; read_model rejects every other version.
-  static constexpr int kFormatVersion = 1;
+  static constexpr int kFormatVersion = 2;
 
   std::string topology;             ///< the database's topology ("full", "proxy:female1605", ...)
   RiggedTemplate rigged;            ///< mean standard-posture body, F, skeleton, weights, landmarks

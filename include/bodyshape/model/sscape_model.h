@@ -47,7 +47,7 @@ struct SscapeModel {
 /// without the MakeHuman assets) and the training provenance.
 struct SscapeModelFile {
   /// Version of the file layout (meta.json "version"); read_sscape_model rejects every other.
-  static constexpr int kFormatVersion = 1;
+  static constexpr int kFormatVersion = 2;
 
   std::string topology;  ///< the database's topology ("full", "proxy:female1605", ...)
   SscapeModel sscape;

@@ -23,11 +23,12 @@ struct DatabaseEntry;
 
 /// The topology data the MakeHuman assets define for a database topology ("full" or
 /// "proxy:NAME"): faces, the collapsed 17-bone asset weights and the landmark vertices with the
-/// measurement levels. Shape independent, so it is taken from the neutral body.
+/// measurement planes. Shape independent, so it is taken from the neutral body.
 struct TopologyData {
   Faces F;
   SkinWeights weights;          ///< #V × 17, the MakeHuman asset weights collapsed (DESIGN §3)
-  TemplateLandmarks landmarks;  ///< 14 landmark vertices, chest/waist/hip level vertices
+  TemplateLandmarks landmarks;  ///< 14 landmark vertices (level vertices on the hm08 body only)
+  MeasurementLevel chest, waist, hip;  ///< the measurement planes (DESIGN §10)
 };
 
 /// The model's topology name for a database.json topology name: "full" for the hm08 body
@@ -35,10 +36,14 @@ struct TopologyData {
 std::string model_topology_name(const std::string& database_topology);
 
 /// For "full" the hm08 body (hm08_landmarks()); for "proxy:NAME" the proxy's faces, weights
-/// interpolated from the body's (subject_template) and every hm08 landmark and level vertex
-/// mapped to the nearest proxy vertex on the neutral base body (as subject_template maps the
-/// landmarks). InvalidInput for an unknown topology.
+/// interpolated from the body's (subject_template), every hm08 landmark mapped to the nearest
+/// proxy vertex on the neutral base body (as subject_template maps the landmarks), and the
+/// measurement planes interpolated between the proxy vertices below and above each hm08 level
+/// vertex. InvalidInput for an unknown topology.
 TopologyData topology_data(const BodyFactory& factory, const std::string& topology);
+
+/// The measurement template of a topology (its faces, weights and planes).
+MeasurementTemplate measurement_template(const TopologyData& topo);
 
 /// Skinning weights of the template (paper §5.2): the MakeHuman collapsed asset weights in the
 /// database's topology (DESIGN §3), or bone heat (Baran & Popović 2007, skeleton/bone_heat.h)
