@@ -25,13 +25,9 @@ using json = nlohmann::json;
 using testing::TempDir;
 
 // Trained models shared by the four experiments' tests (each runs in its own process under
-// ctest), keyed by this test binary like the fixtures' model cache so that they never outlive
-// the code that trained them.
+// ctest), in the fixtures' cache folder.
 fs::path eval_model_cache() {
-  const fs::path exe = fs::read_symlink("/proc/self/exe");
-  const auto stamp = fs::last_write_time(exe).time_since_epoch().count();
-  return fs::temp_directory_path() / "bodyshape-test-cache" /
-         (std::to_string(fs::file_size(exe)) + "-" + std::to_string(stamp)) / "eval-models";
+  return testing::test_cache_dir() / "eval-models";
 }
 
 EvalOptions quick_options(const fs::path& out) {

@@ -1,12 +1,11 @@
 #include "fit/model_fixtures.h"
 
 #include <functional>
+#include <optional>
 #include <string>
 
-#include "bodyshape/model/sscape_model.h"
 #include "bodyshape/synth/database.h"
-#include "bodyshape/train/sscape_train.h"
-#include "bodyshape/train/train.h"
+#include "bodyshape/train/trained_models.h"
 #include "test_util.h"
 
 namespace bodyshape::testing {
@@ -18,18 +17,12 @@ const BodyFactory& test_factory() {
   return factory;
 }
 
-namespace {
-
-// A key that changes with every build of the tests, so a cached model never outlives the code
-// that trained it.
-fs::path cache_dir() {
+fs::path test_cache_dir() {
   const fs::path exe = fs::read_symlink("/proc/self/exe");
   const auto stamp = fs::last_write_time(exe).time_since_epoch().count();
   return fs::temp_directory_path() / "bodyshape-test-cache" /
          (std::to_string(fs::file_size(exe)) + "-" + std::to_string(stamp));
 }
-
-}  // namespace
 
 namespace {
 
@@ -53,56 +46,60 @@ void generate_proxy_test_database(const fs::path& out) {
 
 namespace {
 
-// A model read from the cache, or trained (from a database `generate` writes into a temporary
-// folder) and then cached; once per test process.
-template <class M>
-M cached(const std::string& name, M (*read)(const fs::path&),
-         void (*write)(const M&, const fs::path&),
-         const std::function<void(const fs::path&)>& generate,
-         const std::function<M(const Database&, const TrainOptions&)>& train,
-         int canonical_landmarks = 0) {
-  const fs::path file = cache_dir() / name;
-  if (fs::exists(file)) return read(file);
-  const TempDir tmp;
-  generate(tmp / "db");
-  TrainOptions to;
-  to.assets_dir = makehuman_dir();
-  if (canonical_landmarks > 0) to.landmark.canonical_landmarks = canonical_landmarks;
-  M model = train(read_database(tmp / "db"), to);
-  fs::create_directories(file.parent_path());
-  write(model, file);  // atomic: concurrent test processes may race harmlessly
-  return model;
+// Models trained on a test database (which `generate` writes into a temporary folder, only when
+// they are trained) by the library's runner, cached in test_cache_dir()/name; once per test
+// process. Concurrent test processes may train the same models: every file is written atomically.
+TrainedModels trained(const std::string& name, const std::function<void(const fs::path&)>& generate,
+                      bool sscape, int canonical_landmarks = 0) {
+  TrainedModelsOptions o;
+  o.train.assets_dir = makehuman_dir();
+  if (canonical_landmarks > 0) o.train.landmark.canonical_landmarks = canonical_landmarks;
+  o.sscape = sscape;
+  o.cache = test_cache_dir() / name;
+  o.key = {{"fixture", name}};  // the folder is per test build already
+  std::optional<TempDir> tmp;
+  std::optional<Database> db;
+  return train_models(
+      [&]() -> const Database& {
+        tmp.emplace();
+        generate(*tmp / "db");
+        db = read_database(*tmp / "db");
+        return *db;
+      },
+      o);
+}
+
+const TrainedModels& proxy_test_models() {
+  static const TrainedModels models =
+      trained("proxy", generate_proxy_test_database, /*sscape=*/true, 150);
+  return models;
 }
 
 }  // namespace
 
 const SscapeModelFile& proxy_test_sscape_model() {
-  static const SscapeModelFile model = cached<SscapeModelFile>(
-      "proxy_sscape_model.npz", read_sscape_model, write_sscape_model, generate_proxy_test_database,
-      [](const Database& db, const TrainOptions& to) { return train_sscape_model(db, to).model; });
-  return model;
+  return *proxy_test_models().sscape;
 }
 
 const Model& proxy_test_model() {
-  static const Model model = cached<Model>(
-      "proxy_model.npz", read_model, write_model, generate_proxy_test_database,
-      [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; }, 150);
-  return model;
+  return proxy_test_models().ours;
 }
 
 const Model& tracking_test_model() {
-  static const Model model = cached<Model>(
-      "proxy_tracking_model.npz", read_model, write_model,
-      [](const fs::path& out) { generate_test_database(out, "proxy:female1605", 12, 1007); },
-      [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; });
+  static const Model model =
+      trained(
+          "tracking",
+          [](const fs::path& out) { generate_test_database(out, "proxy:female1605", 12, 1007); },
+          false)
+          .ours;
   return model;
 }
 
 const Model& full_test_model() {
-  static const Model model = cached<Model>(
-      "full_model.npz", read_model, write_model,
-      [](const fs::path& out) { generate_test_database(out, "full"); },
-      [](const Database& db, const TrainOptions& to) { return train_model(db, to).model; }, 150);
+  static const Model model =
+      trained(
+          "full", [](const fs::path& out) { generate_test_database(out, "full"); }, false, 150)
+          .ours;
   return model;
 }
 

@@ -1,6 +1,6 @@
-// A small trained model and held-out test subjects for the fitting tests: a database of
-// generated subjects in the 1605-vertex proxy topology, trained once per test build and cached
-// on disk (every test runs in its own process under ctest).
+// Small trained models for the fitting tests: databases of generated subjects, trained once per
+// test build by train_models (train/trained_models.h) and cached on disk (every test runs in its
+// own process under ctest).
 #pragma once
 
 #include <filesystem>
@@ -11,15 +11,19 @@
 
 namespace bodyshape::testing {
 
+/// A folder for what the tests train, under the system temp folder, keyed by this test binary's
+/// size and modification time so that nothing cached outlives the code that made it.
+std::filesystem::path test_cache_dir();
+
 /// The MakeHuman factory of the tests (loaded once per process).
 const BodyFactory& test_factory();
 
-/// A model trained on 8 subjects × 3 postures (seed 11) in proxy:female1605, cached under the
-/// system temp folder keyed by this test binary's size and modification time.
+/// A model trained on 8 subjects × 3 postures (seed 11) in proxy:female1605, cached in
+/// test_cache_dir().
 const Model& proxy_test_model();
 
-/// The S-SCAPE baseline (train_sscape_model, default options: 97 % of the variance) trained on
-/// the same database as proxy_test_model(), cached the same way.
+/// The S-SCAPE baseline (train_sscape_model, default options: 97 % of the variance) trained with
+/// proxy_test_model() on its database, cached with it.
 const SscapeModelFile& proxy_test_sscape_model();
 
 /// Writes that database (8 subjects × 3 postures, seed 11, proxy:female1605) to `out`.
