@@ -31,8 +31,7 @@ MeasurementTemplate make_measurement_template(const Faces& faces, const SkinWeig
                        std::to_string(weights.cols()));
   }
   for (const MeasurementLevel* l : {&chest, &waist, &hip}) {
-    if (l->a < 0 || l->b < 0 || l->a >= weights.rows() || l->b >= weights.rows() ||
-        !(l->t >= 0 && l->t <= 1)) {
+    if (!l->valid(weights.rows())) {
       throw InvalidInput("measurement template: a level's vertices are outside the " +
                          std::to_string(weights.rows()) + " vertices or its t outside [0, 1]");
     }
@@ -120,8 +119,7 @@ Measurements measure_standard_posture(const Vertices& V, const MeasurementTempla
                        " vertices, fewer than the template topology needs");
   }
   for (const MeasurementLevel* l : {&t.chest, &t.waist, &t.hip}) {
-    if (l->a < 0 || l->b < 0 || l->a >= V.rows() || l->b >= V.rows())
-      throw InvalidInput("measure: measurement level vertex out of range");
+    if (!l->valid(V.rows())) throw InvalidInput("measure: a measurement level is out of range");
   }
   if (!V.allFinite()) throw InvalidInput("measure: non-finite vertex positions");
   Measurements m;

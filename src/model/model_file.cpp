@@ -273,10 +273,8 @@ void validate_regressor(const JointRegressor& r, Eigen::Index n, const std::stri
 void validate_measurement(const MeasurementTemplate& M, Eigen::Index n, const Faces& F,
                           const std::string& what) {
   for (const MeasurementLevel* l : {&M.chest, &M.waist, &M.hip}) {
-    if (l->a < 0 || l->a >= n || l->b < 0 || l->b >= n)
-      throw InvalidInput(what + ": measurement level vertex out of range");
-    if (!(l->t >= 0 && l->t <= 1))
-      throw InvalidInput(what + ": measurement level t outside [0, 1]");
+    if (!l->valid(n))
+      throw InvalidInput(what + ": a measurement level's vertices or t are out of range");
   }
   for (int f : M.torso_faces) {
     if (f < 0 || f >= F.rows()) throw InvalidInput(what + ": measurement torso face out of range");

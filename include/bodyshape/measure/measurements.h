@@ -22,6 +22,10 @@ struct MeasurementLevel {
   int a = -1, b = -1;  ///< template vertices
   double t = 0;        ///< in [0, 1]
   double height(const Vertices& V) const { return (1 - t) * V(a, 1) + t * V(b, 1); }
+  /// Both vertices among n and t in [0, 1].
+  bool valid(Eigen::Index n) const {
+    return a >= 0 && b >= 0 && a < n && b < n && t >= 0 && t <= 1;
+  }
   bool operator==(const MeasurementLevel&) const = default;
 };
 

@@ -42,7 +42,8 @@ std::string model_topology_name(const std::string& database_topology);
 /// vertex. InvalidInput for an unknown topology.
 TopologyData topology_data(const BodyFactory& factory, const std::string& topology);
 
-/// The measurement template of a topology (its faces, weights and planes).
+/// The measurement template of a topology: its faces, planes and the asset weights' trunk, the
+/// same for every model of the topology whatever skinning weights it was trained with.
 MeasurementTemplate measurement_template(const TopologyData& topo);
 
 /// Skinning weights of the template (paper §5.2): the MakeHuman collapsed asset weights in the
