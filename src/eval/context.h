@@ -292,8 +292,7 @@ class Context {
             hm08_landmarks().hip_level}}}},
         {"variance_kept",
          {{"ours", TrainOptions{}.variance_kept}, {"sscape", SscapeTrainOptions{}.variance_kept}}},
-        {"bodyshape_version", BODYSHAPE_VERSION},
-        {"model_formats", {Model::kFormatVersion, SscapeModelFile::kFormatVersion}}};
+        {"bodyshape_version", BODYSHAPE_VERSION}};
     TrainedModelsOptions tm;
     tm.cache = options.model_cache.empty()
                    ? out / "models" / tag

@@ -14,13 +14,20 @@ using json = nlohmann::json;
 
 namespace {
 
-bool cache_holds(const TrainedModelsOptions& o) {
+// The caller's key with the model file formats: a cache of another format is trained again.
+json full_key(const TrainedModelsOptions& o) {
+  json key = o.key;
+  key["model_formats"] = {Model::kFormatVersion, SscapeModelFile::kFormatVersion};
+  return key;
+}
+
+bool cache_holds(const TrainedModelsOptions& o, const TrainedModels& m) {
   if (o.cache.empty()) return false;
   const fs::path key = o.cache / "key.json";
-  if (!fs::exists(key) || !fs::exists(o.cache / "ours.npz")) return false;
-  if (o.sscape && !fs::exists(o.cache / "sscape.npz")) return false;
+  if (!fs::exists(key) || !fs::exists(m.ours_file)) return false;
+  if (o.sscape && !fs::exists(m.sscape_file)) return false;
   try {
-    return json::parse(read_text_file(key)) == o.key;
+    return json::parse(read_text_file(key)) == full_key(o);
   } catch (const std::exception&) {
     return false;  // unreadable or another run's half-written key: train again
   }
@@ -45,7 +52,7 @@ TrainedModels train_models(const std::function<const Database&()>& database,
     m.ours_file = o.cache / "ours.npz";
     if (o.sscape) m.sscape_file = o.cache / "sscape.npz";
   }
-  if (cache_holds(o)) {
+  if (cache_holds(o, m)) {
     m.cached = true;
     m.ours = read_model(m.ours_file);
     if (o.sscape) {
@@ -70,7 +77,8 @@ TrainedModels train_models(const std::function<const Database&()>& database,
     fs::create_directories(o.cache);
     write_model(m.ours, m.ours_file);
     if (m.sscape) write_sscape_model(*m.sscape, m.sscape_file);
-    write_text_atomic(o.cache / "key.json", o.key.dump(2) + "\n");  // last: marks them complete
+    write_text_atomic(o.cache / "key.json",
+                      full_key(o).dump(2) + "\n");  // last: marks them complete
   }
   return m;
 }

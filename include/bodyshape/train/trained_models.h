@@ -29,7 +29,7 @@ struct TrainedModelsOptions {
   /// looks finished). Empty: train, write nothing.
   std::filesystem::path cache;
   /// Everything the models depend on (the database, the training options, the code's version):
-  /// the caller's to fill, compared as a whole.
+  /// the caller's to fill, compared as a whole together with the model file formats.
   nlohmann::json key;
 };
 
