@@ -63,8 +63,8 @@ ScanSetData read_back(const fs::path& dir) {
     d.scans.push_back(read_mesh(p));
     d.scan_files.push_back(p.string());
   }
-  for (const fs::path& p : files.clean_scans) d.clean_scans.push_back(read_mesh(p));
-  for (const fs::path& p : files.truth_bodies) d.truth_bodies.push_back(read_mesh(p));
+  d.clean_scans = read_meshes(files.clean_scans);
+  d.truth_bodies = read_meshes(files.truth_bodies);
   d.body_standard = read_mesh(files.body_standard);
   d.landmarks = files.landmarks;
   d.truth = files.truth;

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/pipeline.h"
 #include "bodyshape/io/assets.h"
 #include "bodyshape/io/atomic_file.h"
@@ -123,8 +124,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
     so.resolution = model.topology;
     generate_sequence(factory, parse_motion(a->motion), a->frames, so);
     const ScanSetFiles set = read_scan_set(so.out);
-    std::vector<Mesh> scans;
-    for (const fs::path& p : set.scans) scans.push_back(read_mesh(p));
+    const std::vector<Mesh> scans = read_meshes(set.scans);
 
     const FitOptions fit_options;
     const Fitter fitter(model, fit_options);
@@ -141,51 +141,31 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       base = fit_sscape_scans(*sscape, scans, {set.landmarks.front()});
     }
 
-    // Accuracy against the generator's truth (the tracking checks): per frame the mean
-    // distance of the step-1 landmarks and of the fitted T_i's landmark vertices to the true
-    // landmarks (frames 2..n), and of the body's vertices to the true body's; drift = the
-    // largest |e(i) − e(n+1−i)| (the squat is symmetric about its middle frame).
-    struct Accuracy {
-      std::vector<double> landmarks, fitted_landmarks, body;  // metres, NaN if failed/given
-      double mean(const std::vector<double>& v, size_t from) const {
+    // Accuracy against the generator's truth (the tracking checks, eval.h truth_errors): per
+    // frame the step-1 landmarks and the fitted T_i's landmark vertices against the true
+    // landmarks (frames 2..n) and the body's vertices against the true body's; their means over
+    // the frames and their drift, the largest |e(i) − e(n+1−i)| (the squat is symmetric about
+    // its middle frame).
+    const auto summary_json = [](const TruthErrors& e) {
+      const auto mean_mm = [](const std::vector<double>& v) {
         double sum = 0;
         int k = 0;
-        for (size_t i = from; i < v.size(); ++i)
-          if (std::isfinite(v[i])) sum += v[i], ++k;
-        return k ? sum / k : std::nan("");
-      }
-      // Pairs (i, n−1−i), 0-based, from frame `from` (1 for landmarks: frame 0's are given).
-      static double drift(const std::vector<double>& v, size_t from) {
-        double d = 0;
-        for (size_t i = from; i + 1 + i < v.size(); ++i)
-          if (std::isfinite(v[i]) && std::isfinite(v[v.size() - 1 - i]))
-            d = std::max(d, std::abs(v[i] - v[v.size() - 1 - i]));
-        return d;
-      }
-      json to_json() const {
-        return {{"landmark_error_mm", 1000 * mean(landmarks, 1)},
-                {"fitted_landmark_error_mm", 1000 * mean(fitted_landmarks, 1)},
-                {"body_error_mm", 1000 * mean(body, 0)},
-                {"landmark_drift_mm", 1000 * drift(landmarks, 1)},
-                {"fitted_landmark_drift_mm", 1000 * drift(fitted_landmarks, 1)},
-                {"body_drift_mm", 1000 * drift(body, 0)}};
-      }
+        for (double x : v)
+          if (std::isfinite(x)) sum += x, ++k;
+        return k ? 1000 * sum / k : std::nan("");
+      };
+      const auto drift_mm = [](const std::vector<double>& v) {
+        const std::vector<double> d = drift_pairs(v);
+        return d.empty() ? std::nan("") : 1000 * *std::max_element(d.begin(), d.end());
+      };
+      return json{{"landmark_error_mm", mean_mm(e.landmarks)},
+                  {"fitted_landmark_error_mm", mean_mm(e.fitted_landmarks)},
+                  {"body_error_mm", mean_mm(e.body)},
+                  {"landmark_drift_mm", drift_mm(e.landmarks)},
+                  {"fitted_landmark_drift_mm", drift_mm(e.fitted_landmarks)},
+                  {"body_drift_mm", drift_mm(e.body)}};
     };
-    const auto accuracy = [&](const FitRun& r) {
-      Accuracy acc;
-      for (const FrameFit& f : r.frames) {
-        const LandmarkPositions& t = set.landmarks[size_t(f.index)];
-        const bool tracked = f.ok && f.index > 0;
-        acc.landmarks.push_back(tracked ? (f.landmarks - t).rowwise().norm().mean() : NAN);
-        acc.fitted_landmarks.push_back(tracked ? (f.fitted_landmarks - t).rowwise().norm().mean()
-                                               : NAN);
-        acc.body.push_back(
-            f.ok ? (f.body - read_mesh(set.truth_bodies[size_t(f.index)]).V).rowwise().norm().mean()
-                 : NAN);
-      }
-      return acc;
-    };
-    const Accuracy acc = accuracy(run);
+    const TruthErrors acc = truth_errors(run, set);
 
     // Per-frame table.
     std::ostringstream csv;
@@ -220,7 +200,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
               << "template " << model.num_vertices() << " vertices, " << model.rigged.F.rows()
               << " faces; peak RSS " << peak_rss_mib() << " MiB; threads " << omp_get_max_threads()
               << "\n"
-              << "accuracy vs truth: " << acc.to_json().dump() << "\n";
+              << "accuracy vs truth: " << summary_json(acc).dump() << "\n";
     json jb = nullptr;
     if (base) {
       StageSeconds bs;
@@ -233,7 +213,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
       std::cout << "S-SCAPE baseline: per frame " << bs.total() / m << " s (tracking "
                 << bs.landmarks / m << " s, joint fit " << bs.shape / m << " s); training "
                 << sscape_train_seconds << " s; " << base->summary() << "\n";
-      const json ba = accuracy(*base).to_json();
+      const json ba = summary_json(truth_errors(*base, set));
       std::cout << "S-SCAPE accuracy vs truth: " << ba.dump() << "\n";
       jb = {{"mean_seconds_per_frame", bs.total() / m},
             {"accuracy", ba},
@@ -254,7 +234,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
                       {"restriction", sum.restriction / n},
                       {"total", sum.total() / n}}},
                     {"train_seconds", train_seconds},
-                    {"accuracy", acc.to_json()},
+                    {"accuracy", summary_json(acc)},
                     {"peak_rss_mib", peak_rss_mib()},
                     {"summary", run.summary()}};
     write_text_atomic(out / "bench.json", j.dump(2) + "\n");

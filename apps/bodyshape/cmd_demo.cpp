@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/fit_io.h"
 #include "bodyshape/fit/quality.h"
 #include "bodyshape/io/assets.h"
@@ -131,8 +132,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
               << (so.out / "scans").string() << "\n";
 
     // 5. The fit (paper §5): landmarks given on the first frame only, tracked on the others.
-    std::vector<Mesh> scans;
-    for (const auto& f : set.scans) scans.push_back(read_mesh(f));
+    const std::vector<Mesh> scans = read_meshes(set.scans);
     const FitOptions fit_options;
     const Fitter fitter(tr.ours, fit_options);
     Progress fbar("fit", a->frames);
@@ -154,11 +154,8 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     // 6. Against the truth: the body under the clothes, per frame, and the measurements.
     double err = 0;
     int ok = 0;
-    for (const FrameFit& f : run.frames) {
-      if (!f.ok) continue;
-      err += (f.body - read_mesh(set.truth_bodies[size_t(f.index)]).V).rowwise().norm().mean();
-      ++ok;
-    }
+    for (double e : truth_errors(run, set).body)
+      if (std::isfinite(e)) err += e, ++ok;
     // The truth: the subject's own body in the standard posture, measured by the same code.
     const Vertices truth =
         subject_template(factory, make_subject(factory, person[0]), tr.ours.topology).V;

@@ -430,12 +430,6 @@ inline ScanSetOptions scan_options(const Context& c, const fs::path& dir, std::u
   return so;
 }
 
-inline std::vector<Mesh> read_meshes(const std::vector<fs::path>& files) {
-  std::vector<Mesh> m;
-  for (const fs::path& f : files) m.push_back(read_mesh(f));
-  return m;
-}
-
 inline std::vector<std::string> strings(const std::vector<fs::path>& files) {
   std::vector<std::string> s;
   for (const fs::path& f : files) s.push_back(f.string());

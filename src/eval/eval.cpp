@@ -156,4 +156,31 @@ EvalResult run_experiment(Experiment e, const BodyFactory& factory, const EvalOp
   throw InvalidInput("eval: unknown experiment");
 }
 
+TruthErrors truth_errors(const FitRun& run, const ScanSetFiles& set) {
+  const size_t n = set.scans.size();
+  TruthErrors e;
+  e.body.assign(n, std::nan(""));
+  e.landmarks = e.fitted_landmarks = e.body;
+  if (set.truth_bodies.size() != n || set.landmarks.size() != n)
+    throw InvalidInput("truth_errors: the scan set " + set.dir.string() +
+                       " has not one true body and landmark set per scan");
+  for (const FrameFit& f : run.frames) {
+    if (f.index < 0 || size_t(f.index) >= n)
+      throw InvalidInput("truth_errors: frame " + std::to_string(f.index) + " is not one of the " +
+                         std::to_string(n) + " scans of " + set.dir.string());
+    if (!f.ok) continue;
+    const size_t i = size_t(f.index);
+    const Vertices truth = read_mesh(set.truth_bodies[i]).V;
+    if (truth.rows() != f.body.rows())
+      throw InvalidInput("truth_errors: the body of frame " + std::to_string(i) + " has " +
+                         std::to_string(f.body.rows()) + " vertices, its truth " +
+                         set.truth_bodies[i].string() + " " + std::to_string(truth.rows()));
+    e.body[i] = (f.body - truth).rowwise().norm().mean();
+    if (f.landmarks_given) continue;
+    e.landmarks[i] = (f.landmarks - set.landmarks[i]).rowwise().norm().mean();
+    e.fitted_landmarks[i] = (f.fitted_landmarks - set.landmarks[i]).rowwise().norm().mean();
+  }
+  return e;
+}
+
 }  // namespace bodyshape

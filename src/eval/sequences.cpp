@@ -99,10 +99,18 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
       c.progress(std::string("fit ") + kMethod[m] + ": " + cond.name, 0, 1);
       const FitOutcome f = c.fit(m, t, FitMode::kSequence, scans, {set.landmarks[0]},
                                  std::string("e3_") + cond.name, files);
-      std::vector<double> fm(size_t(N), nan()), fs(size_t(N), nan()), ft(size_t(N), nan());
-      // Landmark tracking against the truth: the step-1 landmarks and the fitted T_i's landmark
-      // vertices, mean over the 14, per tracked frame.
-      std::vector<double> lp(size_t(N), nan()), lf(size_t(N), nan());
+      std::vector<double> fm(size_t(N), nan()), fs(size_t(N), nan());
+      // The body and the landmark tracking against the truth (the step-1 landmarks and the
+      // fitted T_i's landmark vertices, mean over the 14, per tracked frame), mm.
+      TruthErrors te;
+      if (f.ok) te = truth_errors(f.run, set);
+      auto mm = [&](const std::vector<double>& v) {
+        std::vector<double> out(size_t(N), nan());
+        for (size_t i = 0; i < v.size(); ++i) out[i] = 1000 * v[i];
+        return out;
+      };
+      const std::vector<double> ft = mm(te.body), lp = mm(te.landmarks),
+                                lf = mm(te.fitted_landmarks);
       std::vector<double> pooled;
       int failed = 0;
       if (f.ok) {
@@ -115,14 +123,6 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
           const SampleStats st = sample_stats(d);
           fm[size_t(fr.index)] = st.mean;
           fs[size_t(fr.index)] = st.sd;
-          ft[size_t(fr.index)] =
-              sample_stats(to_truth_mm(fr.body, read_mesh(set.truth_bodies[size_t(fr.index)]).V))
-                  .mean;
-          const LandmarkPositions& truth_lm = set.landmarks[size_t(fr.index)];
-          if (fr.index > 0) {
-            lp[size_t(fr.index)] = 1000 * (fr.landmarks - truth_lm).rowwise().norm().mean();
-            lf[size_t(fr.index)] = 1000 * (fr.fitted_landmarks - truth_lm).rowwise().norm().mean();
-          }
           append(pooled, d);
         }
       } else {

@@ -68,6 +68,14 @@ Mesh read_mesh(const std::filesystem::path& path, const MeshReadOptions& options
   return read_ply(path, options);
 }
 
+std::vector<Mesh> read_meshes(const std::vector<std::filesystem::path>& paths,
+                              const MeshReadOptions& options) {
+  std::vector<Mesh> meshes;
+  meshes.reserve(paths.size());
+  for (const auto& p : paths) meshes.push_back(read_mesh(p, options));
+  return meshes;
+}
+
 void write_mesh(const std::filesystem::path& path, const Mesh& mesh) {
   if (mesh_extension(path) == ".obj") {
     write_obj(path, mesh);

@@ -14,6 +14,8 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/eval/eval.h"
 #include "bodyshape/io/atomic_file.h"
+#include "bodyshape/io/mesh_io.h"
+#include "bodyshape/mesh/primitives.h"
 #include "fit/model_fixtures.h"
 #include "test_util.h"
 
@@ -244,6 +246,48 @@ TEST(EvalStats, SampleStatsAndDriftOnKnownValues) {
   EXPECT_DOUBLE_EQ(d[0], 2);
   EXPECT_DOUBLE_EQ(d[1], 3);
   EXPECT_EQ(drift_pairs({1, std::nan(""), 7, 2, 4}).size(), 1u);  // (2,4) skipped
+}
+
+TEST(EvalTruthErrors, KnownOffsetsGivenLandmarksAndFailedFrames) {
+  // Three scans whose true bodies are an icosahedron; frame 0 fitted 3 mm off with its landmarks
+  // given, frame 1 failed, frame 2 fitted 5 mm off with predicted landmarks 2 mm off and fitted
+  // ones 4 mm off. A frame the set does not have, or a body of another topology, is an error.
+  const testing::TempDir dir;
+  const Mesh truth = icosphere(1, 0);
+  ScanSetFiles set;
+  set.dir = dir.path();
+  for (int i = 0; i < 3; ++i) {
+    set.scans.push_back(dir / ("scan" + std::to_string(i) + ".ply"));
+    set.truth_bodies.push_back(dir / ("body" + std::to_string(i) + ".ply"));
+    write_mesh(set.truth_bodies.back(), truth);
+    set.landmarks.push_back(LandmarkPositions::Zero());
+  }
+  const Eigen::RowVector3d x(1, 0, 0);
+  FitRun run;
+  run.frames.resize(3);
+  for (int i = 0; i < 3; ++i) run.frames[size_t(i)].index = i;
+  FrameFit& f0 = run.frames[0];
+  f0.ok = f0.landmarks_given = true;
+  f0.body = truth.V.rowwise() + 0.003 * x;
+  FrameFit& f2 = run.frames[2];
+  f2.ok = true;
+  f2.body = truth.V.rowwise() + 0.005 * x;
+  f2.landmarks = LandmarkPositions::Constant(0.002 / std::sqrt(3.0));
+  f2.fitted_landmarks = LandmarkPositions::Constant(0.004 / std::sqrt(3.0));
+  const TruthErrors e = truth_errors(run, set);
+  ASSERT_EQ(e.body.size(), 3u);
+  EXPECT_NEAR(e.body[0], 0.003, 1e-12);
+  EXPECT_TRUE(std::isnan(e.body[1]));
+  EXPECT_NEAR(e.body[2], 0.005, 1e-12);
+  EXPECT_TRUE(std::isnan(e.landmarks[0]) && std::isnan(e.fitted_landmarks[0]));
+  EXPECT_TRUE(std::isnan(e.landmarks[1]));
+  EXPECT_NEAR(e.landmarks[2], 0.002, 1e-12);
+  EXPECT_NEAR(e.fitted_landmarks[2], 0.004, 1e-12);
+  run.frames[2].index = 3;
+  EXPECT_THROW(truth_errors(run, set), InvalidInput);
+  run.frames[2].index = 2;
+  run.frames[2].body = truth.V.topRows(3);
+  EXPECT_THROW(truth_errors(run, set), InvalidInput);
 }
 
 }  // namespace

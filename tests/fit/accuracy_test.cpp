@@ -37,12 +37,6 @@ double vertex_error(const Vertices& a, const Vertices& b) {
   return (a - b).rowwise().norm().mean();
 }
 
-std::vector<Mesh> read_all(const std::vector<std::filesystem::path>& files) {
-  std::vector<Mesh> m;
-  for (const auto& f : files) m.push_back(read_mesh(f));
-  return m;
-}
-
 // Check 1: a held-out bare subject (seed 901) in the standard posture, scanned at the scanner's
 // default 5 mm voxels, true landmarks, default FitOptions for minimal clothing, one frame
 // (postures mode). Asserted on FrameFit::body (after the restriction: the product);
@@ -56,7 +50,7 @@ void check_bare_one_frame(const Model& model) {
   so.resolution = model.topology;
   generate_scan_set(test_factory(), 1, so);
   const ScanSetFiles set = read_scan_set(so.out);
-  const std::vector<Mesh> scans = read_all(set.scans);
+  const std::vector<Mesh> scans = read_meshes(set.scans);
   FitOptions fo;
   fo.mode = FitMode::kPostures;
   fo.clothing = Clothing::kMinimal;
@@ -161,7 +155,7 @@ const DressedFits& dressed_fits() {
     so.resolution = model.topology;
     generate_scan_set(test_factory(), 5, so);
     const ScanSetFiles set = read_scan_set(so.out);
-    const std::vector<Mesh> scans = read_all(set.scans);
+    const std::vector<Mesh> scans = read_meshes(set.scans);
     EXPECT_EQ(scans.size(), 5u);
     FitOptions fo;
     fo.mode = FitMode::kPostures;
@@ -300,7 +294,7 @@ SquatErrors fit_squat(const NoiseOptions& noise) {
   o.resolution = model.topology;
   generate_sequence(test_factory(), Motion::kSquat, 31, o);
   const ScanSetFiles set = read_scan_set(o.out);
-  const std::vector<Mesh> clean = read_all(set.scans);
+  const std::vector<Mesh> clean = read_meshes(set.scans);
   std::vector<Mesh> scans = clean;
   if (noise.any()) {
     for (size_t i = 0; i < scans.size(); ++i) {

@@ -42,16 +42,10 @@ ScanSetFiles make_scans(const std::filesystem::path& dir, int postures, std::uin
   return read_scan_set(dir);
 }
 
-std::vector<Mesh> read_all(const std::vector<std::filesystem::path>& files) {
-  std::vector<Mesh> m;
-  for (const auto& f : files) m.push_back(read_mesh(f));
-  return m;
-}
-
 TEST(Pipeline, BareBodyInTheStandardPostureWithTrueLandmarks) {
   const TempDir tmp;
   const ScanSetFiles set = make_scans(tmp / "s", 1, 901);  // a subject outside the database
-  const std::vector<Mesh> scans = read_all(set.scans);
+  const std::vector<Mesh> scans = read_meshes(set.scans);
   FitOptions o;
   o.mode = FitMode::kPostures;
   const Fitter fitter(proxy_test_model(), o);
@@ -140,7 +134,7 @@ TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
 TEST(Pipeline, AFailedFrameIsReportedAndSkipped) {
   const TempDir tmp;
   const ScanSetFiles set = make_scans(tmp / "s", 3, 904, "squat", 0.015);
-  const std::vector<Mesh> scans = read_all(set.scans);
+  const std::vector<Mesh> scans = read_meshes(set.scans);
   const Fitter fitter(proxy_test_model(), FitOptions{});
   const auto fail = [](int i) {
     FrameFit f;
@@ -184,7 +178,7 @@ TEST(Pipeline, AFailedFrameIsReportedAndSkipped) {
 TEST(Pipeline, OptionsAreHonouredAndOutOfRangeOptionsRefused) {
   const TempDir tmp;
   const ScanSetFiles set = make_scans(tmp / "s", 1, 906, "", 0.02);
-  const std::vector<Mesh> scans = read_all(set.scans);
+  const std::vector<Mesh> scans = read_meshes(set.scans);
   LandmarkPositions off = set.landmarks[0];
   const ScanIndex index(scans[0]);
   const Eigen::Vector3d n = index.N().row(index.nearest(off.row(1).transpose())).transpose();

@@ -34,6 +34,7 @@
 #include "bodyshape/fit/pipeline.h"
 #include "bodyshape/io/plot.h"
 #include "bodyshape/sscape/pipeline.h"
+#include "bodyshape/synth/scan_set.h"
 
 namespace bodyshape {
 
@@ -153,5 +154,16 @@ nlohmann::json to_json(const SampleStats& s);
 /// frame (N+1)/2): |e_i − e_{N+1−i}| for i = 1..(N−1)/2. Pairs with a missing (NaN) frame are
 /// skipped.
 std::vector<double> drift_pairs(const std::vector<double>& per_frame_error);
+
+/// A fit's errors against the generator's truth of its scan set, one entry per scan, in metres;
+/// NaN where the frame failed and, for the landmarks, where they were given.
+struct TruthErrors {
+  std::vector<double> body;              ///< the body's vertices to the true body's, mean
+  std::vector<double> landmarks;         ///< step 1's landmarks to the true ones, mean over 14
+  std::vector<double> fitted_landmarks;  ///< the fitted T_i's landmark vertices to the true ones
+};
+/// Reads the true bodies of `set`; InvalidInput if a frame is not one of the set's or its body
+/// is not in the truth's topology.
+TruthErrors truth_errors(const FitRun& run, const ScanSetFiles& set);
 
 }  // namespace bodyshape

@@ -65,6 +65,10 @@ Mesh read_ply(const std::filesystem::path& path, const MeshReadOptions& options 
 /// Reads by extension (.obj or .ply, case-insensitive; any other extension is an IOError).
 Mesh read_mesh(const std::filesystem::path& path, const MeshReadOptions& options = {});
 
+/// read_mesh of every path, in order (the frames of a scan set, say).
+std::vector<Mesh> read_meshes(const std::vector<std::filesystem::path>& paths,
+                              const MeshReadOptions& options = {});
+
 enum class PlyFormat { kAscii, kBinaryLittleEndian };
 
 /// Writes OBJ (v, optional vn with faces as v//v, f; 1-based). Numbers are written in the
