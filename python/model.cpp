@@ -179,8 +179,8 @@ void bind_model(pyb::module_& m) {
         o.weights = parse_weights_method(weights);
         if (subjects) o.subjects = parse_subject_list(*subjects);
         if (canonical_landmarks) {
-          if (*canonical_landmarks < 3)
-            throw InvalidInput("canonical_landmarks: must be at least 3, not " +
+          if (*canonical_landmarks < 4)
+            throw InvalidInput("canonical_landmarks: must be at least 4, not " +
                                std::to_string(*canonical_landmarks));
           o.landmark.canonical_landmarks = *canonical_landmarks;
         }
@@ -200,7 +200,7 @@ void bind_model(pyb::module_& m) {
       "weights: 'assets' or 'bone-heat' skinning weights.\n"
       "subjects: training subjects, e.g. '0-9,12' (None: all).\n"
       "canonical_landmarks: farthest-point sources of the landmark model's canonical forms "
-      "(None: 300; fewer train faster).\n"
+      "(None: 50, as prediction uses on a scan; at least 4).\n"
       "Raises ValueError for bad options, OSError for an unreadable database. Releases the "
       "GIL.");
 }

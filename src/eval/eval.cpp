@@ -53,7 +53,7 @@ EvalSizes default_sizes(Experiment e, bool quick) {
   // posture-invariant space and the S-SCAPE PCA more than one component each.
   s.database_subjects = quick ? 8 : 114;
   s.database_postures = quick ? 2 : 4;
-  s.canonical_landmarks = quick ? 150 : 300;  // 150 tracks as well (docs/RESULTS.md)
+  s.canonical_landmarks = LandmarkModelOptions{}.canonical_landmarks;
   switch (e) {
     case Experiment::kE1:
       s.test_postures = quick ? 1 : s.database_postures;  // every mesh of the test half

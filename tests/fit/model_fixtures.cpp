@@ -50,10 +50,9 @@ namespace {
 // they are trained) by the library's runner, cached in test_cache_dir()/name; once per test
 // process. Concurrent test processes may train the same models: every file is written atomically.
 TrainedModels trained(const std::string& name, const std::function<void(const fs::path&)>& generate,
-                      bool sscape, int canonical_landmarks = 0) {
+                      bool sscape) {
   TrainedModelsOptions o;
   o.train.assets_dir = makehuman_dir();
-  if (canonical_landmarks > 0) o.train.landmark.canonical_landmarks = canonical_landmarks;
   o.sscape = sscape;
   o.cache = test_cache_dir() / name;
   o.key = {{"fixture", name}};  // the folder is per test build already
@@ -71,7 +70,7 @@ TrainedModels trained(const std::string& name, const std::function<void(const fs
 
 const TrainedModels& proxy_test_models() {
   static const TrainedModels models =
-      trained("proxy", generate_proxy_test_database, /*sscape=*/true, 150);
+      trained("proxy", generate_proxy_test_database, /*sscape=*/true);
   return models;
 }
 
@@ -98,7 +97,7 @@ const Model& tracking_test_model() {
 const Model& full_test_model() {
   static const Model model =
       trained(
-          "full", [](const fs::path& out) { generate_test_database(out, "full"); }, false, 150)
+          "full", [](const fs::path& out) { generate_test_database(out, "full"); }, false)
           .ours;
   return model;
 }

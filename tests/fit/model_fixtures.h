@@ -30,14 +30,12 @@ const SscapeModelFile& proxy_test_sscape_model();
 void generate_proxy_test_database(const std::filesystem::path& out);
 
 /// A model for sequence tracking like `bodyshape bench fit`'s: 12 subjects × 3 postures (seed
-/// 1007), proxy:female1605, default training options (300 canonical-form sources); cached the
-/// same way. The landmark Markov network gains from the larger database (31-frame squat:
+/// 1007), proxy:female1605, default training options; cached the same way. The landmark Markov network gains from the larger database (31-frame squat:
 /// predicted landmarks 30.6 mm with proxy_test_model(), docs/RESULTS.md).
 const Model& tracking_test_model();
 
 /// The same database (8 subjects × 3 postures, seed 11) at full resolution (the hm08 body, 13380
-/// vertices) and a model trained on it (150 canonical-form sources, as proxy_test_model()),
-/// cached the same way. Training takes about a minute on the shared 2-core machine.
+/// vertices) and a model trained on it, cached the same way.
 const Model& full_test_model();
 
 }  // namespace bodyshape::testing

@@ -5,7 +5,6 @@ namespace bodyshape::testing {
 TrainOptions small_train_options() {
   TrainOptions o;
   o.assets_dir = makehuman_dir();
-  o.landmark.canonical_landmarks = 100;  // few canonical-form sources: fast, enough for 1605 V
   return o;
 }
 

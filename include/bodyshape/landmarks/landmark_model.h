@@ -30,7 +30,10 @@ struct Gaussian {
 Gaussian fit_gaussian(const Eigen::MatrixXd& samples, double ridge = 1e-3);
 
 struct LandmarkModelOptions {
-  int canonical_landmarks = 300;  ///< farthest-point sources of the canonical form (DESIGN §4)
+  /// Farthest-point sources of each training mesh's canonical form (DESIGN §4), ≥ 4: as many as
+  /// prediction uses on a scan (LandmarkPredictionOptions), a third of the training time of
+  /// 300 at full resolution for the same tracking (docs/RESULTS.md, "Step 1").
+  int canonical_landmarks = 50;
   double ridge = 1e-3;            ///< covariance regularisation of every Gaussian
   /// Node descriptors are measured on the training meshes Loop-subdivided until their mean edge
   /// is at most this (metres; 0 = on the meshes as they are, the paper's reading). Fast
