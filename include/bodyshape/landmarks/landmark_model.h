@@ -31,8 +31,8 @@ Gaussian fit_gaussian(const Eigen::MatrixXd& samples, double ridge = 1e-3);
 
 struct LandmarkModelOptions {
   /// Farthest-point sources of each training mesh's canonical form (DESIGN §4), ≥ 4: as many as
-  /// prediction uses on a scan (LandmarkPredictionOptions), a third of the training time of
-  /// 300 at full resolution for the same tracking (docs/RESULTS.md, "Step 1").
+  /// prediction uses on a scan (LandmarkPredictionOptions); a third of the landmark stage's time
+  /// of 300 at full resolution, for the same tracking (docs/RESULTS.md, "Step 1").
   int canonical_landmarks = 50;
   double ridge = 1e-3;            ///< covariance regularisation of every Gaussian
   /// Node descriptors are measured on the training meshes Loop-subdivided until their mean edge
