@@ -147,13 +147,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
     // the frames and their drift, the largest |e(i) − e(n+1−i)| (the squat is symmetric about
     // its middle frame).
     const auto summary_json = [](const TruthErrors& e) {
-      const auto mean_mm = [](const std::vector<double>& v) {
-        double sum = 0;
-        int k = 0;
-        for (double x : v)
-          if (std::isfinite(x)) sum += x, ++k;
-        return k ? 1000 * sum / k : std::nan("");
-      };
+      const auto mean_mm = [](const std::vector<double>& v) { return 1000 * finite_mean(v); };
       const auto drift_mm = [](const std::vector<double>& v) {
         const std::vector<double> d = drift_pairs(v);
         return d.empty() ? std::nan("") : 1000 * *std::max_element(d.begin(), d.end());

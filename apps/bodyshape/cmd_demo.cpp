@@ -152,10 +152,9 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
     for (const std::string& w : quality.warnings()) std::cout << "   warning: " << w << "\n";
 
     // 6. Against the truth: the body under the clothes, per frame, and the measurements.
-    double err = 0;
-    int ok = 0;
-    for (double e : truth_errors(run, set).body)
-      if (std::isfinite(e)) err += e, ++ok;
+    const std::vector<double> body_errors = finite_entries(truth_errors(run, set).body);
+    const int ok = static_cast<int>(body_errors.size());
+    const double err = ok ? finite_mean(body_errors) : 0.0;
     // The truth: the subject's own body in the standard posture, measured by the same code.
     const Vertices truth =
         subject_template(factory, make_subject(factory, person[0]), tr.ours.topology).V;
@@ -165,8 +164,7 @@ const CommandRegistrar kDemo(100, [](CLI::App& app) {
         "6. estimate vs truth: mean vertex error %.1f mm over %d frames\n"
         "   height %.3f m (true %.3f)  chest %.3f m (true %.3f)  waist %.3f m (true %.3f)  "
         "hip %.3f m (true %.3f)\n",
-        ok ? err / ok * 1000 : 0.0, ok, e.height, t.height, e.chest, t.chest, e.waist, t.waist,
-        e.hip, t.hip);
+        err * 1000, ok, e.height, t.height, e.chest, t.chest, e.waist, t.waist, e.hip, t.hip);
     // The accuracy targets for dressed subjects (docs/EVAL.md, the budget): |error| of height
     // ≤ 10 mm, chest and waist ≤ 15 mm, hip ≤ 20 mm. One subject is one sample; the budget's
     // population is the measure.

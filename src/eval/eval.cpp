@@ -116,6 +116,21 @@ std::vector<double> drift_pairs(const std::vector<double>& e) {
   return d;
 }
 
+std::vector<double> finite_entries(const std::vector<double>& e) {
+  std::vector<double> out;
+  for (double x : e)
+    if (!std::isnan(x)) out.push_back(x);
+  return out;
+}
+
+double finite_mean(const std::vector<double>& e) {
+  const std::vector<double> f = finite_entries(e);
+  if (f.empty()) return std::nan("");
+  double sum = 0;
+  for (double x : f) sum += x;
+  return sum / static_cast<double>(f.size());
+}
+
 std::string EvalResult::summary() const {
   std::ostringstream o;
   o << to_string(experiment) << ": " << fits << " fits"

@@ -133,19 +133,13 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
             << fmt(fs[size_t(i)]) << ',' << fmt(ft[size_t(i)]) << ',' << fmt(lp[size_t(i)]) << ','
             << fmt(lf[size_t(i)]) << ',' << (std::isnan(fm[size_t(i)]) ? "failed" : "ok") << "\n";
       const std::vector<double> drift = drift_pairs(fm);
-      auto finite_only = [](const std::vector<double>& v) {
-        std::vector<double> out;
-        for (double x : v)
-          if (!std::isnan(x)) out.push_back(x);
-        return out;
-      };
-      const std::vector<double> truth_ok = finite_only(ft);
+      const std::vector<double> truth_ok = finite_entries(ft);
       per_method[kMethod[m]][cond.name] = {
           {"distance_to_clean_mm", to_json(sample_stats(pooled))},
           {"truth_error_mm_per_frame_mean", to_json(sample_stats(truth_ok))},
           {"truth_error_drift_mm", to_json(sample_stats(drift_pairs(ft)))},
-          {"landmark_error_mm", to_json(sample_stats(finite_only(lp)))},
-          {"fitted_landmark_error_mm", to_json(sample_stats(finite_only(lf)))},
+          {"landmark_error_mm", to_json(sample_stats(finite_entries(lp)))},
+          {"fitted_landmark_error_mm", to_json(sample_stats(finite_entries(lf)))},
           {"drift_mm", to_json(sample_stats(drift))},
           {"frames_failed", failed},
           {"seconds", f.seconds}};

@@ -154,6 +154,8 @@ FitOptions FitOptions::paper() {
   o.posture.clothing_distance = 0;
   o.posture.landmark_weight = 0;
   o.landmark_posture.rotation_prior = 0;
+  o.landmark_posture.hip_bone_prior = 0;
+  o.posture.hip_bone_prior = 0;
   o.shape.local_neighbourhoods = false;
   o.restriction.reconstruction.anchor_weight = 0;
   o.scale_source = ScaleSource::kShapeSpace;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
@@ -430,11 +431,33 @@ PostureFitResult fit_posture_to_points(const RiggedTemplate& t, const std::vecto
   return solve_from(PointProblem{t, vertices, targets, weights}, init, options, t0);
 }
 
+// The hip-bone prior (PostureFitOptions::hip_bone_prior) on top of the problem's own prior: the
+// sum μ₁ (x − c₁)² + μ₂ x² of the two is one prior of weight μ₁ + μ₂ centred on
+// μ₁ c₁ / (μ₁ + μ₂), plus a constant.
+void add_hip_bone_prior(PointProblem& problem, double sigma, double total_weight) {
+  if (!(sigma > 0)) return;
+  const double mu = sigma * sigma * total_weight;
+  for (int b : {bone::kHipL, bone::kHipR}) {
+    const Eigen::Index i = rotation_param_index(b);
+    for (Eigen::Index k = i; k < i + 3; ++k) {
+      const double mu1 = problem.prior_weight(k);
+      problem.prior_centre(k) *= mu1 / (mu1 + mu);
+      problem.prior_weight(k) = mu1 + mu;
+    }
+  }
+}
+
+void check_hip_bone_prior(const PostureFitOptions& options, const char* where) {
+  if (!(options.hip_bone_prior >= 0 && options.hip_bone_prior <= 1))
+    throw InvalidInput(std::string(where) + ": hip_bone_prior must be in [0, 1] m");
+}
+
 PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const LandmarkPositions& target,
                                           const Posture& init, const PostureFitOptions& options) {
   const auto t0 = Clock::now();
   if (!(options.rotation_prior >= 0 && options.rotation_prior <= 1))
     throw InvalidInput("fit_posture_to_landmarks: rotation_prior must be in [0, 1] m²/rad²");
+  check_hip_bone_prior(options, "fit_posture_to_landmarks");
   std::vector<int> verts(t.landmark_vertex.begin(), t.landmark_vertex.end());
   const Vertices targets = target;
   const std::vector<double> no_weights;
@@ -443,6 +466,7 @@ PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const Landmar
   problem.prior_centre = to_vector(init);
   problem.prior_weight.tail<kNumPostureParams - rotation_param_index(1)>().setConstant(
       options.rotation_prior);
+  add_hip_bone_prior(problem, options.hip_bone_prior, static_cast<double>(kNumLandmarks));
   return solve_from(problem, init, options, t0);
 }
 
@@ -454,6 +478,7 @@ PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& s
     throw InvalidInput("fit_posture_to_scan: clothing_distance must be in [0, 1] m");
   if (!(options.landmark_weight >= 0 && options.landmark_weight <= 10))
     throw InvalidInput("fit_posture_to_scan: landmark_weight must be in [0, 10]");
+  check_hip_bone_prior(options, "fit_posture_to_scan");
   if (landmarks && !landmarks->allFinite())
     throw InvalidInput("fit_posture_to_scan: non-finite landmark positions");
   const bool with_landmarks = landmarks && options.landmark_weight > 0;
@@ -511,6 +536,9 @@ PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& s
     }
     result.correspondence_seconds += std::chrono::duration<double>(Clock::now() - t_corr).count();
     PointProblem problem{t, verts, targets, weights};
+    add_hip_bone_prior(problem, options.hip_bone_prior,
+                       weights.empty() ? static_cast<double>(verts.size())
+                                       : std::accumulate(weights.begin(), weights.end(), 0.0));
     if (it == 0) result.initial_energy = energy(problem, x);
     result.mean_distance = mean;
     result.pairs = pairs;

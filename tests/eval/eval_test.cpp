@@ -246,6 +246,11 @@ TEST(EvalStats, SampleStatsAndDriftOnKnownValues) {
   EXPECT_DOUBLE_EQ(d[0], 2);
   EXPECT_DOUBLE_EQ(d[1], 3);
   EXPECT_EQ(drift_pairs({1, std::nan(""), 7, 2, 4}).size(), 1u);  // (2,4) skipped
+  // NaN marks a failed frame: left out, in order; the mean of none is NaN.
+  EXPECT_EQ(finite_entries({2, std::nan(""), 4, 9}), (std::vector<double>{2, 4, 9}));
+  EXPECT_DOUBLE_EQ(finite_mean({2, std::nan(""), 4, 9}), 5);
+  EXPECT_TRUE(std::isnan(finite_mean({std::nan("")})));
+  EXPECT_TRUE(std::isnan(finite_mean({})));
 }
 
 TEST(EvalTruthErrors, KnownOffsetsGivenLandmarksAndFailedFrames) {

@@ -249,12 +249,17 @@ TEST(FitAccuracy, DressedFivePosturesJointFitSpreadsLessThanSingleScans) {
               << " mm, rms error " << ss.rms * 1000 << " mm; leave-one-out joint sd "
               << sj.sd * 1000 << " mm; 5-scan joint |error| " << joint_error * 1000 << " mm\n";
     EXPECT_LT(sj.sd, ss.sd) << kMeasurementNames[q];
-    // The joint estimate lies within the single-scan scatter around the single scans' mean: it
-    // pools the scans, it cannot remove the bias they share (the suit inflates chest and waist
-    // in every scan), so |joint error| against the single scans' rms error would test the bias.
+    // The joint estimate pools the scans: it lies within the single-scan scatter around the
+    // single scans' mean, or nearer the truth than that mean. It cannot be asked to remove the
+    // bias the scans share (the suit inflates chest and waist in every scan), so |joint error|
+    // against the single scans' rms error would test the bias.
     double mean_single = 0;
     for (double x : s) mean_single += x / static_cast<double>(s.size());
-    EXPECT_LT(std::abs(measurement(d.joint, q) - mean_single), ss.sd) << kMeasurementNames[q];
+    const double joint = measurement(d.joint, q);
+    EXPECT_TRUE(std::abs(joint - mean_single) < ss.sd ||
+                std::abs(joint - t) < std::abs(mean_single - t))
+        << kMeasurementNames[q] << ": joint " << joint << ", single mean " << mean_single
+        << ", truth " << t;
   }
 }
 

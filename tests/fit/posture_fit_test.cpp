@@ -77,21 +77,23 @@ TEST(PostureFit, LandmarksThenScanFitAPosedBody) {
 // feet stay near their start and E_nn reaches the exact posture on every one.
 TEST(PostureFit, RotationPriorHoldsTheBonesTheLandmarksLeaveFree) {
   const RiggedTemplate& t = testing::makehuman_base_template();
-  PostureFitOptions free_bones;
+  // The template posed by its own rig, hip bones included: the hip-bone prior is off here.
+  PostureFitOptions held_bones, free_bones;
+  held_bones.hip_bone_prior = free_bones.hip_bone_prior = 0;
   free_bones.rotation_prior = 0;
   double foot_free = 0, foot_held = 0, worst_held = 0;
   for (unsigned seed : {3u, 5u, 11u, 13u}) {
     const Mesh scan = posed_scan(t, testing::random_test_posture(seed, 0.2));
     const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
     const Posture init = initial_posture_from_landmarks(t, lm);
-    const Posture held = fit_posture_to_landmarks(t, lm, init).posture;
+    const Posture held = fit_posture_to_landmarks(t, lm, init, held_bones).posture;
     const Posture free = fit_posture_to_landmarks(t, lm, init, free_bones).posture;
     for (int b : {bone::kFootL, bone::kFootR}) {
       foot_held = std::max(foot_held, (held.rotation[size_t(b)] - init.rotation[size_t(b)]).norm());
       foot_free = std::max(foot_free, (free.rotation[size_t(b)] - init.rotation[size_t(b)]).norm());
     }
     const ScanIndex index(scan);
-    const Posture nn = fit_posture_to_scan(t, index, held).posture;
+    const Posture nn = fit_posture_to_scan(t, index, held, held_bones).posture;
     worst_held = std::max(worst_held, (pose_template(t, nn) - scan.V).rowwise().norm().mean());
   }
   EXPECT_LT(foot_held, 0.5);
@@ -120,9 +122,10 @@ TEST(PostureFit, ClothingDistanceKeepsALooseGarmentFromInflatingTheScale) {
   for (Eigen::Index v = 0; v < dressed.V.rows(); ++v)
     if (bare.V(v, 1) < waist) dressed.V.row(v) += 0.03 * N.row(v);
   const LandmarkPositions lm = landmark_positions(bare.V, hm08_landmarks());
+  PostureFitOptions symmetric, clothing;  // posed by the template's rig: no hip-bone prior
+  symmetric.hip_bone_prior = clothing.hip_bone_prior = 0;
   const Posture init =
-      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm)).posture;
-  PostureFitOptions symmetric, clothing;
+      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm), symmetric).posture;
   clothing.clothing_distance = 0.02;
   const ScanIndex bare_index(bare), dressed_index(dressed);
   for (const PostureFitOptions& o : {symmetric, clothing}) {
@@ -148,9 +151,10 @@ TEST(PostureFit, LandmarkPairsWeighInTheScanFitByTheirWeight) {
   const Mesh scan = posed_scan(t, truth);
   const ScanIndex index(scan);
   const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
+  PostureFitOptions without, with;  // posed by the template's rig: no hip-bone prior
+  without.hip_bone_prior = with.hip_bone_prior = 0;
   const Posture init =
-      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm)).posture;
-  PostureFitOptions without, with;
+      fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm), without).posture;
   with.landmark_weight = 0.1;
   const auto error = [&](const PostureFitResult& r) {
     return (pose_template(t, r.posture) - scan.V).rowwise().norm().mean();
@@ -165,7 +169,7 @@ TEST(PostureFit, LandmarkPairsWeighInTheScanFitByTheirWeight) {
   moved.col(0).array() += 0.03;
   double previous = 1e9;
   for (double w : {0.0, 0.1, 10.0}) {
-    PostureFitOptions o;
+    PostureFitOptions o = without;
     o.landmark_weight = w;
     const auto r = fit_posture_to_scan(t, index, init, o, &moved);
     const double d = (landmark_positions(pose_template(t, r.posture), hm08_landmarks()) - moved)
@@ -180,6 +184,42 @@ TEST(PostureFit, LandmarkPairsWeighInTheScanFitByTheirWeight) {
   with.landmark_weight = 0.1;
   moved(2, 1) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(fit_posture_to_scan(t, index, init, with, &moved), InvalidInput);
+}
+
+// The hip-bone prior: a person whose legs are 8 % longer than the template's, standing in the
+// standard posture. The hip bones, inside the rigid pelvis, can move the thigh joints; without the
+// prior the fit turns them to stand in for the proportions, with it they stay near rest. Either
+// way the body fits its scan.
+TEST(PostureFit, HipBonePriorKeepsThePelvisFromStandingInForProportions) {
+  const RiggedTemplate& t = testing::makehuman_base_template();
+  Mesh scan{t.V, t.F};
+  const double crotch = t.skeleton.joints(joint::kThighL, 1);
+  for (Eigen::Index v = 0; v < scan.V.rows(); ++v)
+    if (scan.V(v, 1) < crotch) scan.V(v, 1) = crotch + 1.08 * (scan.V(v, 1) - crotch);
+  const LandmarkPositions lm = landmark_positions(scan.V, hm08_landmarks());
+  const ScanIndex index(scan);
+  const auto hip_angle = [](const Posture& p) {
+    return std::max(p.rotation[size_t(bone::kHipL)].norm(), p.rotation[size_t(bone::kHipR)].norm());
+  };
+  PostureFitOptions free_hips, held_hips;
+  free_hips.hip_bone_prior = 0;
+  double angle[2], distance[2];
+  int k = 0;
+  for (const PostureFitOptions& o : {free_hips, held_hips}) {
+    const Posture init =
+        fit_posture_to_landmarks(t, lm, initial_posture_from_landmarks(t, lm), o).posture;
+    const PostureFitResult r = fit_posture_to_scan(t, index, init, o);
+    angle[k] = hip_angle(r.posture);
+    distance[k] = r.mean_distance;
+    ++k;
+  }
+  EXPECT_GT(angle[0], 0.15);
+  EXPECT_LT(angle[1], 0.3 * angle[0]);
+  EXPECT_LT(distance[0], 0.01);
+  EXPECT_LT(distance[1], 0.01);
+  held_hips.hip_bone_prior = -0.01;
+  EXPECT_THROW(fit_posture_to_scan(t, index, Posture{}, held_hips), InvalidInput);
+  EXPECT_THROW(fit_posture_to_landmarks(t, lm, Posture{}, held_hips), InvalidInput);
 }
 
 TEST(PostureFit, InitialSimilarityIsExactForASimilarityTransform) {

@@ -155,6 +155,11 @@ nlohmann::json to_json(const SampleStats& s);
 /// skipped.
 std::vector<double> drift_pairs(const std::vector<double>& per_frame_error);
 
+/// The entries of a per-frame error list that are not NaN (NaN marks a failed frame, or a given
+/// landmark set), in order; and their mean (NaN if there is none).
+std::vector<double> finite_entries(const std::vector<double>& per_frame_error);
+double finite_mean(const std::vector<double>& per_frame_error);
+
 /// A fit's errors against the generator's truth of its scan set, one entry per scan, in metres;
 /// NaN where the frame failed and, for the landmarks, where they were given.
 struct TruthErrors {

@@ -53,6 +53,14 @@ struct PostureFitOptions {
   /// them by radians to absorb the other landmarks' misfit, a start E_nn did not recover from
   /// (DESIGN §6). In [0, 1]; 0 = paper eq. 1.
   double rotation_prior = 1e-3;
+  /// E_lnd and E_nn: + σ² W Σ_b ‖r_b‖² over the two hip bones (hips joint to thigh joint, inside
+  /// the pelvis, which is rigid in a person), with σ this and W the total weight of the pairs
+  /// (E_lnd: the 14 landmarks): a radian of a hip bone costs as much as every pair moved by σ.
+  /// Left free, the hip bones move the thigh joints to stand in for the template's proportions
+  /// (opposing hip and thigh rotations of a radian on a person standing in the standard
+  /// posture), which skinning turns into a twisted pelvis and the standard-posture body into a
+  /// taller one (DESIGN §6). Metres, in [0, 1]; 0 = paper eqs. 1–2.
+  double hip_bone_prior = 0.03;
 };
 
 struct PostureFitResult {

@@ -57,9 +57,17 @@ SscapeModel train_sscape(const std::vector<Vertices>& standard_meshes, const Fac
 /// landmarks); Levenberg–Marquardt with Ceres' diagonal scaling takes large steps along the
 /// nearly flat directions there (bone rotations of up to 2.8 rad on a subject standing in the
 /// standard posture), while L-BFGS started at the similarity stays near it along them
-/// (docs/RESULTS.md, S-SCAPE baseline).
-inline PostureFitOptions default_landmark_posture_options() {
+/// (docs/RESULTS.md, S-SCAPE baseline). The hip bones stay free in both posture stages: the
+/// alternation fits the subject's proportions with the shape, and held near rest they stalled it
+/// (an exaggerated body's coefficients reached 0.5 of its 5 standard deviations;
+/// Sscape.CoefficientsStayWithinTheBound).
+inline PostureFitOptions default_posture_options() {
   PostureFitOptions o;
+  o.hip_bone_prior = 0;
+  return o;
+}
+inline PostureFitOptions default_landmark_posture_options() {
+  PostureFitOptions o = default_posture_options();
   o.solver = SolverKind::kLbfgs;
   o.max_iterations = 500;
   return o;
@@ -82,7 +90,7 @@ struct SscapeFitOptions {
   /// Options of the landmark stage (E_lnd, once per frame before the alternation).
   PostureFitOptions landmark_posture = default_landmark_posture_options();
   /// Options of the posture steps of the alternation (E_nn).
-  PostureFitOptions posture;
+  PostureFitOptions posture = default_posture_options();
   /// Called after each alternation with the mean distance (metres) over all frames.
   std::function<void(int alternation, double mean_error)> progress;
 };
