@@ -59,7 +59,7 @@ struct PostureFitOptions {
   /// Left free, the hip bones move the thigh joints to stand in for the template's proportions
   /// (opposing hip and thigh rotations of a radian on a person standing in the standard
   /// posture), which skinning turns into a twisted pelvis and the standard-posture body into a
-  /// taller one (DESIGN §6). Metres, in [0, 1]; 0 = paper eqs. 1–2.
+  /// distorted, most often taller one (DESIGN §6). Metres, in [0, 1]; 0 = paper eqs. 1–2.
   double hip_bone_prior = 0.03;
 };
 
