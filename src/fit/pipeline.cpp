@@ -202,6 +202,9 @@ void FitOptions::validate() const {
         "the posture fit's clothing distance must be in [0, 1] metres");
   check(posture.landmark_weight >= 0 && posture.landmark_weight <= 10,
         "the posture fit's landmark weight must be in [0, 10]");
+  for (const PostureFitOptions* p : {&landmark_posture, &posture})
+    check(p->hip_bone_prior >= 0 && p->hip_bone_prior <= 1,
+          "the posture fit's hip-bone prior must be in [0, 1] metres");
   check(scale_sources >= 1, "the scale needs at least 1 geodesic source");
   check(scan_smoothing_iterations >= 0 && scan_smoothing_iterations <= 100,
         "scan smoothing must be 0 to 100 Taubin pairs");

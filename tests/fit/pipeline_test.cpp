@@ -223,6 +223,11 @@ TEST(Pipeline, OptionsAreHonouredAndOutOfRangeOptionsRefused) {
   FitOptions smoothing;
   smoothing.scan_smoothing_iterations = 1000000;
   refused(smoothing, "smoothing");
+  FitOptions hip_prior;
+  hip_prior.landmark_posture.hip_bone_prior = -0.01;
+  refused(hip_prior, "hip-bone prior");
+  EXPECT_EQ(FitOptions::preset("paper").posture.hip_bone_prior, 0.0);
+  EXPECT_GT(FitOptions::preset("default").posture.hip_bone_prior, 0.0);
   EXPECT_THROW(FitOptions::preset("fast"), InvalidInput);
   EXPECT_EQ(FitOptions::preset("paper").scale_source, ScaleSource::kShapeSpace);
   // The paper's bound is zᵀΣ⁻¹z ≤ 9 whatever the number of components; the default's grows with it.
