@@ -157,6 +157,7 @@ FitOptions FitOptions::paper() {
   o.landmark_posture.hip_bone_prior = 0;
   o.posture.hip_bone_prior = 0;
   o.shape.local_neighbourhoods = false;
+  o.shape.max_icp_iterations_per_stage = 10;
   o.restriction.reconstruction.anchor_weight = 0;
   o.scale_source = ScaleSource::kShapeSpace;
   o.scan_smoothing_iterations = 0;

@@ -44,33 +44,28 @@ Vertices apply_scan_term(const Vertices& start, const LaplaceTopology& topo, con
                        std::to_string(topo.num_vertices()));
   if (o.weight == 0) return start;
   // ‖L d‖² on each coordinate: the bi-Laplacian LᵀL; the hinge couples only a vertex's own
-  // coordinates, so the normal equations are LᵀL per coordinate plus a 3×3 block per vertex.
-  // The pattern holds every vertex's block (zero where its pair is inactive), so it is the same
-  // in every round: one symbolic analysis, a numeric factorisation per round.
+  // coordinates, so the normal equations are LᵀL per coordinate plus a 3×3 block per paired
+  // vertex. Only the paired vertices' blocks enter the pattern: the coordinates of the others stay
+  // uncoupled, which keeps the factor's fill (and the factorisation, the cost of this step) about
+  // half of a pattern with every vertex's block, at the price of one symbolic analysis per round.
   const Eigen::SparseMatrix<double> L = combinatorial_laplacian(topo);
   const Eigen::SparseMatrix<double> LtL = Eigen::SparseMatrix<double>(L.transpose()) * L;
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(static_cast<size_t>(3 * LtL.nonZeros() + 9 * n));
+  std::vector<Eigen::Triplet<double>> base;
+  base.reserve(static_cast<size_t>(3 * LtL.nonZeros() + 3 * n));
   for (int k = 0; k < LtL.outerSize(); ++k)
     for (Eigen::SparseMatrix<double>::InnerIterator it(LtL, k); it; ++it)
       for (int c = 0; c < 3; ++c)
-        t.emplace_back(3 * int(it.row()) + c, 3 * int(it.col()) + c, it.value());
-  for (Eigen::Index j = 0; j < n; ++j)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        // A tiny multiple of the identity fixes the translation where no pair constrains it.
-        t.emplace_back(3 * int(j) + r, 3 * int(j) + c, r == c ? 1e-9 : 0.0);
-  Eigen::SparseMatrix<double> base(3 * n, 3 * n);
-  base.setFromTriplets(t.begin(), t.end());
+        base.emplace_back(3 * int(it.row()) + c, 3 * int(it.col()) + c, it.value());
+  // A tiny multiple of the identity fixes the translation where no pair constrains it.
+  for (int i = 0; i < 3 * int(n); ++i) base.emplace_back(i, i, 1e-9);
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  solver.analyzePattern(base);
   Vertices V = start;
   for (int round = 0; round < o.rounds; ++round) {
     std::vector<int> nn;
     std::vector<double> d2;
     scan.nearest(V, nn, d2);
     const Normals N = vertex_normals(V, topo.faces());
-    Eigen::SparseMatrix<double> A = base;
+    std::vector<Eigen::Triplet<double>> t = base;
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(3 * n);
     int active = 0;
     for (Eigen::Index j = 0; j < n; ++j) {
@@ -82,12 +77,15 @@ Vertices apply_scan_term(const Vertices& start, const LaplaceTopology& topo, con
       // ω (nᵀd + s)²: block ω n nᵀ, right side −ω s n.
       const Eigen::Vector3d nrm = scan.N().row(k).transpose();
       for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) A.coeffRef(3 * j + r, 3 * j + c) += o.weight * nrm[r] * nrm[c];
+        for (int c = 0; c < 3; ++c)
+          t.emplace_back(3 * int(j) + r, 3 * int(j) + c, o.weight * nrm[r] * nrm[c]);
       rhs.segment<3>(3 * j) -= o.weight * s * nrm;
       ++active;
     }
     if (active == 0) break;
-    solver.factorize(A);
+    Eigen::SparseMatrix<double> A(3 * n, 3 * n);
+    A.setFromTriplets(t.begin(), t.end());
+    solver.compute(A);
     if (solver.info() != Eigen::Success)
       throw InvalidInput("apply_scan_term: the normal equations could not be factorised");
     const Eigen::VectorXd d = solver.solve(rhs);

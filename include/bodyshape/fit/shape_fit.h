@@ -38,8 +38,11 @@ struct ShapeFitOptions {
   /// ω_smooth) ends when one ICP step (new nearest neighbours, then a solve) changes the energy
   /// by less than this fraction. We reuse the paper's stop threshold.
   double stage_tolerance = 1e-3;
-  /// ICP steps (nearest neighbours re-found) per stage at most.
-  int max_icp_iterations_per_stage = 10;
+  /// ICP steps (nearest neighbours re-found) per stage at most, ≥ 1. Three: the stages rarely
+  /// meet stage_tolerance before the cap, and ten cost 2.5× the time of step 3 with the same
+  /// error of the result (docs/RESULTS.md, "Solvers and stopping"); the `paper` preset runs ten,
+  /// nearer its "until the energy does not change much".
+  int max_icp_iterations_per_stage = 3;
   /// L-BFGS iterations (the paper's quasi-Newton method) per ICP step at most. The
   /// correspondences change after each step anyway, so longer solves cost time without lowering
   /// the error of T_i to the truth (docs/RESULTS.md, "Design decisions").
