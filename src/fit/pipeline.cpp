@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <numeric>
 #include <sstream>
 
@@ -435,28 +436,39 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   }
 
   const double per_frame = seconds_since(t0) / static_cast<double>(fitted.size());
+  // The scan term: inside its scan (dressed) or onto it (minimal), the scan as steps 1–3 see it
+  // (filtered; fit/scan_term.h, DESIGN §5). The frames are independent and each factorisation
+  // runs on one core, so the frames share the cores; the time is reported per frame on average.
+  const auto t_inside = Clock::now();
+  std::vector<std::exception_ptr> errors(est.frames.size());
+#pragma omp parallel for schedule(dynamic, 1)
   for (size_t k = 0; k < est.frames.size(); ++k) {
-    FrameFit& f = frames[static_cast<size_t>(est.frames[k])];
-    f.body = r.frames[k].V;
-    if (frame_target[k] != r.scale) {
-      const Eigen::RowVector3d c = f.body.colwise().mean();
-      f.body = ((f.body.rowwise() - c) * (frame_target[k] / r.scale)).rowwise() + c;
+    try {
+      FrameFit& f = frames[static_cast<size_t>(est.frames[k])];
+      f.body = r.frames[k].V;
+      if (frame_target[k] != r.scale) {
+        const Eigen::RowVector3d c = f.body.colwise().mean();
+        f.body = ((f.body.rowwise() - c) * (frame_target[k] / r.scale)).rowwise() + c;
+      }
+      const Mesh& scan = scans[static_cast<size_t>(est.frames[k])];
+      const ScanIndex index(scan);
+      distance_to_scan(f.body, index, f.space_mean_distance, f.space_p95_distance);
+      if (options_.scan_term.weight > 0) {
+        const Mesh filtered = filter(scan);
+        f.body = apply_scan_term(f.body, topo_, ScanIndex(filtered.V.rows() ? filtered : scan),
+                                 options_.scan_term);
+      }
+      f.restriction_summary = r.frames[k].message;
+      distance_to_scan(f.body, index, f.mean_distance, f.p95_distance);
+    } catch (...) {
+      errors[k] = std::current_exception();
     }
-    // The scan term: inside its scan (dressed) or onto it (minimal), the scan as steps 1–3 see
-    // it (filtered; fit/scan_term.h, DESIGN §5).
-    const Mesh& scan = scans[static_cast<size_t>(est.frames[k])];
-    const ScanIndex index(scan);
-    distance_to_scan(f.body, index, f.space_mean_distance, f.space_p95_distance);
-    const auto t_inside = Clock::now();
-    if (options_.scan_term.weight > 0) {
-      const Mesh filtered = filter(scan);
-      f.body = apply_scan_term(f.body, topo_, ScanIndex(filtered.V.rows() ? filtered : scan),
-                               options_.scan_term);
-    }
-    f.restriction_summary = r.frames[k].message;
-    f.seconds.restriction = per_frame + seconds_since(t_inside);
-    distance_to_scan(f.body, index, f.mean_distance, f.p95_distance);
   }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+  const double inside_per_frame = seconds_since(t_inside) / static_cast<double>(fitted.size());
+  for (int i : est.frames)
+    frames[static_cast<size_t>(i)].seconds.restriction = per_frame + inside_per_frame;
 
   // The body in the standard posture (DESIGN §5). Its point of the space is the projection of
   // the fitted frames un-skinned to the standard posture (bounded like z): projected in their
