@@ -13,7 +13,8 @@ struct LandmarkPredictionOptions {
   int labels = 200;  ///< label set size per landmark (paper §5.1: 200)
   /// Sources of the frame's canonical form (DESIGN §4: a few hundred). Its cost is one full
   /// fast march per source; the tracking error is flat from 300 down to 25 sources
-  /// (docs/RESULTS.md, "Landmark prediction"), so 50 keep a margin at a sixth of the cost.
+  /// (docs/RESULTS.md, "Step 1: label sets, potentials, descriptor sources"), so 50 keep a margin
+  /// at a sixth of the cost.
   int canonical_landmarks = 50;
   std::uint64_t seed = 0;
   /// Frames whose mean edge is longer (metres) are Loop-subdivided for the node descriptors, as
@@ -31,7 +32,7 @@ struct LandmarkPredictionOptions {
   /// on scans (the scanner's smoothing changes the small disks) and pull landmarks off by
   /// centimetres. Hence the defaults: no node potentials (which also saves computing the
   /// descriptors), the canonical-form edge potentials tempered to 0.3 as a structural prior, and
-  /// a 1 cm motion prior (docs/RESULTS.md, "Landmark prediction").
+  /// a 1 cm motion prior (docs/RESULTS.md, "Step 1: label sets, potentials, descriptor sources").
   double node_weight = 0;
   double edge_weight = 0.3;
   double motion_sigma = 0.01;  ///< metres; 0 = no motion prior
