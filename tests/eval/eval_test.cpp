@@ -114,8 +114,8 @@ TEST(Eval, E1QuickFitsEveryHeldOutMeshWithBothMethods) {
     EXPECT_EQ(m["per_method"][method]["fits_ok"], expected) << method;
   // Both methods recover each bare mesh: a body posed or turned wrongly, or at the wrong scale,
   // is centimetres off, beyond 1 % of the body's height. Which method is closer is the
-  // experiment's result (docs/RESULTS.md, "E1"), reported and not asserted: on bare bodies posed
-  // by linear blend skinning, S-SCAPE's own posture model, it need not be ours.
+  // experiment's result (docs/RESULTS.md, "E1 minimal clothing"), reported and not asserted: on
+  // bare bodies posed by linear blend skinning, S-SCAPE's own posture model, it need not be ours.
   const double ours = m["per_method"]["ours"]["vertex_error_mm"]["mean"];
   const double sscape = m["per_method"]["sscape"]["vertex_error_mm"]["mean"];
   for (double e : {ours, sscape}) {

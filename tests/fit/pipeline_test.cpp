@@ -95,7 +95,7 @@ TEST(Pipeline, BareBodyInTheStandardPostureWithTrueLandmarks) {
 // landmark prediction. Asserted: every frame is fitted and stays on its scan, and the fitted
 // landmarks (T_i's landmark vertices) stay within 3 cm of the truth. The raw predictions on
 // these coarse (15 mm) scans are printed, not asserted: the scanner's smoothing at 15 mm changes
-// the small disks (docs/RESULTS.md, "Landmark prediction").
+// the small disks (docs/RESULTS.md, "Step 1: label sets, potentials, descriptor sources").
 TEST(Pipeline, SquatSequenceIsTrackedOnEveryFrame) {
   const TempDir tmp;
   ScanSetOptions o;

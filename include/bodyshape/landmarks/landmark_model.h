@@ -32,9 +32,10 @@ Gaussian fit_gaussian(const Eigen::MatrixXd& samples, double ridge = 1e-3);
 struct LandmarkModelOptions {
   /// Farthest-point sources of each training mesh's canonical form (DESIGN §4), ≥ 4: as many as
   /// prediction uses on a scan (LandmarkPredictionOptions); a third of the landmark stage's time
-  /// of 300 at full resolution, for the same tracking (docs/RESULTS.md, "Step 1").
+  /// of 300 at full resolution, for the same tracking (docs/RESULTS.md, "Step 1: label sets,
+  /// potentials, descriptor sources").
   int canonical_landmarks = 50;
-  double ridge = 1e-3;            ///< covariance regularisation of every Gaussian
+  double ridge = 1e-3;  ///< covariance regularisation of every Gaussian
   /// Node descriptors are measured on the training meshes Loop-subdivided until their mean edge
   /// is at most this (metres; 0 = on the meshes as they are, the paper's reading). Fast
   /// marching underestimates disks a few edges wide and a coarse mesh has cone points a scan
