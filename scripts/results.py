@@ -686,15 +686,11 @@ def render_bench(ctx):
          "%d of %d" % (n - s.get("failed", 0), n) if s else "–"],
     ]
     out = [ctx.provenance(),
-           "Template %s (%s vertices); %s of %d frames; scans of %s vertices; peak RSS %s MiB (the "
-           "whole command)." % (
+           "Template %s (%s vertices); %s of %d frames; scans of %s vertices." % (
                b.get("topology"), b.get("template_vertices"), b.get("motion", "squat"), n,
-               span(scan_v, 0, "") if scan_v else "?",
-               f1(b.get("peak_rss_mib"), 0)), "",
+               span(scan_v, 0, "") if scan_v else "?"), "",
            table(["%s, %d frames" % (b.get("topology"), n), "ours", "S-SCAPE (same run)"], rows),
-           "",
-           "Errors against the generator's truth, mean over frames; drift = the largest "
-           "|e(i) − e(n+1−i)|; the S-SCAPE landmarks are those of the previous frame's body.", ""]
+           ""]
     return "\n".join(out)
 
 

@@ -17,6 +17,7 @@
 #include "bodyshape/core/error.h"
 #include "bodyshape/eval/eval.h"
 #include "bodyshape/fit/pipeline.h"
+#include "bodyshape/fit/quality.h"
 #include "bodyshape/io/assets.h"
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
@@ -160,6 +161,9 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
                   {"body_drift_mm", drift_mm(e.body)}};
     };
     const TruthErrors acc = truth_errors(run, set);
+    // The flags `bodyshape fit` would raise on this run (docs/FIT.md, "Quality flags"): a bench
+    // whose fit went wrong says so next to its timings.
+    const FitQuality quality = assess_fit(fitter, run, scans);
 
     // Per-frame table.
     std::ostringstream csv;
@@ -195,6 +199,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
               << " faces; peak RSS " << peak_rss_mib() << " MiB; threads " << omp_get_max_threads()
               << "\n"
               << "accuracy vs truth: " << summary_json(acc).dump() << "\n";
+    for (const std::string& w : quality.warnings()) std::cout << "warning: " << w << "\n";
     json jb = nullptr;
     if (base) {
       StageSeconds bs;
@@ -229,6 +234,7 @@ const CommandRegistrar kBench(900, [](CLI::App& app) {
                       {"total", sum.total() / n}}},
                     {"train_seconds", train_seconds},
                     {"accuracy", summary_json(acc)},
+                    {"quality", quality_json(quality)},
                     {"peak_rss_mib", peak_rss_mib()},
                     {"summary", run.summary()}};
     write_text_atomic(out / "bench.json", j.dump(2) + "\n");

@@ -9,6 +9,9 @@
 // (x y z required; nx ny nz and red green blue optional; other properties, lists included,
 // skipped), any face list count/index integer types, and other elements (edges, materials)
 // are skipped: by size when all their properties are scalars, by reading the counts otherwise.
+//
+// One file past 600 lines on purpose: the header grammar, the binary and ASCII sources and the
+// body reader are one format's parser, and the writer shares its scalar types.
 
 #include <algorithm>
 #include <array>
