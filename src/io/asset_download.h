@@ -28,7 +28,8 @@ struct DownloadReport {
   size_t not_attempted = 0;
 };
 
-/// SHA-256 of the bytes, 64 lower-case hex digits (OpenSSL EVP).
+/// SHA-256 of the bytes, 64 lower-case hex digits (OpenSSL EVP; defined in assets.cpp, which
+/// hashes the lists and the folder with it).
 std::string sha256_bytes(std::string_view data);
 
 /// Downloads every entry of `todo` into `cache` (its local_path), each checked against
