@@ -52,6 +52,8 @@ find_package(embree 3 REQUIRED)
 # Find module, not a config file.
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
+# Quadric edge-collapse decimation (mesh/simplify.h): scans at a real capture's resolution.
+find_package(meshoptimizer REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
@@ -77,7 +79,7 @@ target_include_directories(bodyshape PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_D
 target_include_directories(bodyshape SYSTEM PUBLIC $<BUILD_INTERFACE:${LBFGSPP_ROOT}>)
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree
-  OpenVDB::openvdb PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY})
+  OpenVDB::openvdb meshoptimizer::meshoptimizer PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY})
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 # The source folder is where the library looks for data/ and ../shared/makehuman; programs
 # built against the installed package have no use for it.

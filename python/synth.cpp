@@ -39,6 +39,7 @@ struct SynthArgs {
   std::vector<std::string> clothes;
   std::string noise, resolution;
   double voxel = 0.005;
+  int decimate = 0;
   std::optional<fs::path> assets;
 };
 
@@ -76,6 +77,9 @@ template <class Generate>
 ScanSetData generate(const SynthArgs& a, Generate&& run) {
   if (!(a.voxel >= 0.001 && a.voxel <= 0.05))
     throw InvalidInput("voxel: expected metres in [0.001, 0.05], got " + std::to_string(a.voxel));
+  if (a.decimate != 0 && !(a.decimate >= 100 && a.decimate <= 10000000))
+    throw InvalidInput("decimate: expected 0 or a vertex count in [100, 10000000], got " +
+                       std::to_string(a.decimate));
   pyb::gil_scoped_release release;
   const fs::path dir = a.out ? *a.out : temporary_folder();
   ScanSetOptions o;
@@ -85,6 +89,7 @@ ScanSetData generate(const SynthArgs& a, Generate&& run) {
   o.noise = a.noise;
   o.resolution = a.resolution;
   o.scanner.voxel_size = a.voxel;
+  o.scanner.max_vertices = a.decimate;
   AssetsOptions ao;
   if (a.assets) ao.dir = *a.assets;
   ScanSetData d;
@@ -116,6 +121,8 @@ const char* kCommonDoc =
     "noise: noise spec, e.g. 'gaussian=0.01,outliers=0.02,holes=5' ('' = none).\n"
     "resolution: topology of the truth bodies, 'full' (hm08, 13380 vertices) or 'proxy:NAME'.\n"
     "voxel: scanner resolution (TSDF voxel size), metres, in [0.001, 0.05].\n"
+    "decimate: every scan decimated to at most this many vertices (quadric edge collapse), as "
+    "a capture system exports them; 0 = the fused scans, else in [100, 10000000].\n"
     "out: folder to write scans/ and truth/ into, as the CLI does (None: a temporary folder, "
     "removed).\n"
     "assets: MakeHuman assets folder (None: the search of `bodyshape assets`).\n"
@@ -162,21 +169,21 @@ void bind_synth(pyb::module_& m) {
   m.def(
       "synth_scan",
       [](int postures, std::uint64_t seed, const std::vector<std::string>& clothes,
-         const std::string& noise, const std::string& resolution, double voxel,
+         const std::string& noise, const std::string& resolution, double voxel, int decimate,
          const std::optional<fs::path>& out, const std::optional<fs::path>& assets) {
         if (postures < 1 || postures > 100)
           throw InvalidInput("postures: expected 1 to 100 scans, got " + std::to_string(postures));
-        const SynthArgs a{out, seed, clothes, noise, resolution, voxel, assets};
+        const SynthArgs a{out, seed, clothes, noise, resolution, voxel, decimate, assets};
         return generate(a, [postures](const BodyFactory& f, const ScanSetOptions& o) {
           generate_scan_set(f, postures, o);
         });
       },
       pyb::arg("postures") = 1, pyb::kw_only(), pyb::arg("seed") = 1,
       pyb::arg("clothes") = std::vector<std::string>{}, pyb::arg("noise") = "",
-      pyb::arg("resolution") = "full", pyb::arg("voxel") = 0.005, pyb::arg("out") = pyb::none(),
-      pyb::arg("assets") = pyb::none(),
+      pyb::arg("resolution") = "full", pyb::arg("voxel") = 0.005, pyb::arg("decimate") = 0,
+      pyb::arg("out") = pyb::none(), pyb::arg("assets") = pyb::none(),
       (std::string("synth_scan(postures=1, *, seed=1, clothes=[], noise='', resolution='full', "
-                   "voxel=0.005, out=None, assets=None) -> ScanSet\n\n"
+                   "voxel=0.005, decimate=0, out=None, assets=None) -> ScanSet\n\n"
                    "Static scans of one generated subject in `postures` postures (posture 0 "
                    "the standard one), as `bodyshape synth scan`.\n") +
        kCommonDoc)
@@ -186,14 +193,14 @@ void bind_synth(pyb::module_& m) {
       "synth_sequence",
       [](const std::string& motion, int frames, int max_frames, std::uint64_t seed,
          const std::vector<std::string>& clothes, const std::string& noise,
-         const std::string& resolution, double voxel, const std::optional<fs::path>& out,
-         const std::optional<fs::path>& assets) {
+         const std::string& resolution, double voxel, int decimate,
+         const std::optional<fs::path>& out, const std::optional<fs::path>& assets) {
         const Motion mo = parse_motion(motion);
         if (frames < 1 || frames > 10000)
           throw InvalidInput("frames: expected 1 to 10000, got " + std::to_string(frames));
         if (max_frames < 0)
           throw InvalidInput("max_frames: expected >= 0, got " + std::to_string(max_frames));
-        const SynthArgs a{out, seed, clothes, noise, resolution, voxel, assets};
+        const SynthArgs a{out, seed, clothes, noise, resolution, voxel, decimate, assets};
         return generate(a, [mo, frames, max_frames](const BodyFactory& f, ScanSetOptions o) {
           o.max_frames = max_frames;
           generate_sequence(f, mo, frames, o);
@@ -202,11 +209,11 @@ void bind_synth(pyb::module_& m) {
       pyb::arg("motion") = "squat", pyb::arg("frames") = 31, pyb::kw_only(),
       pyb::arg("max_frames") = 0, pyb::arg("seed") = 1,
       pyb::arg("clothes") = std::vector<std::string>{}, pyb::arg("noise") = "",
-      pyb::arg("resolution") = "full", pyb::arg("voxel") = 0.005, pyb::arg("out") = pyb::none(),
-      pyb::arg("assets") = pyb::none(),
+      pyb::arg("resolution") = "full", pyb::arg("voxel") = 0.005, pyb::arg("decimate") = 0,
+      pyb::arg("out") = pyb::none(), pyb::arg("assets") = pyb::none(),
       (std::string("synth_sequence(motion='squat', frames=31, *, max_frames=0, seed=1, "
-                   "clothes=[], noise='', resolution='full', voxel=0.005, out=None, "
-                   "assets=None) -> ScanSet\n\n"
+                   "clothes=[], noise='', resolution='full', voxel=0.005, decimate=0, "
+                   "out=None, assets=None) -> ScanSet\n\n"
                    "A motion sequence of scans of one generated subject, as `bodyshape synth "
                    "sequence`: motion 'squat' (the paper's), 'walk', 'kick' or 'dance', timed "
                    "for `frames` frames; max_frames > 0 keeps only the first ones.\n") +

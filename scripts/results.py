@@ -515,39 +515,97 @@ def render_e3(ctx):
     return "\n".join(out)
 
 
+def scan_vertex_mean(folder):
+    """Mean vertices per scan of a generated scan set (truth/subject.json), or None."""
+    p = os.path.join(folder, "truth", "subject.json")
+    if not os.path.exists(p):
+        return None
+    n = [f["scan_vertices"] for f in read_json(p).get("frames", [])]
+    return sum(n) / len(n) if n else None
+
+
+def render_coarse(ctx):
+    """E3 and E4 on scans decimated to a real capture's size, beside the E3/E4 sections' fused
+    scans (rendered from OUT/e3 and OUT/e4 when they exist)."""
+    runs = {}
+    for e in ("e3", "e4"):
+        fused = os.path.join(ctx.out, e, "metrics.json")
+        runs[e] = (ctx.json(e, "metrics.json"), read_json(fused) if os.path.exists(fused) else None)
+    m3 = runs["e3"][0]
+    target = m3["options"]["sizes"].get("scan_vertices")
+    rows = []
+    for e, conds in (("e3", ("clean", "gaussian", "outliers", "holes")),
+                     ("e4", [s["sequence"] for s in runs["e4"][0].get("subjects", [])])):
+        coarse, fused = runs[e]
+        for c in conds:
+            nv = [scan_vertex_mean(os.path.join(d, "data", e, c))
+                  for d in (os.path.join(ctx.out, e), ctx.path(e))]
+            r = ["E%s %s" % (e[1], E4_TITLE.get(c, c) if e == "e4" else c),
+                 "%s → %s" % (f1(nv[0] / 1000 if nv[0] else None), f1(nv[1] / 1000 if nv[1] else None))]
+            for k, _ in METHODS:
+                def te(mm):
+                    return (mm or {}).get("per_method", {}).get(k, {}).get(c, {}).get(
+                        "truth_error_mm_per_frame_mean", {}).get("mean")
+                r.append("%s → %s" % (f1(te(fused)), f1(te(coarse))))
+            r.append(e4_measurement_errors(coarse["per_method"], "ours", c) if e == "e4" else "")
+            rows.append(r)
+    out = [ctx.provenance(),
+           wrap("The E3 and E4 protocols with every scan decimated to at most %s vertices "
+                "(`--decimate`, quadric edge collapse after fusion, before the noise), beside "
+                "the fused scans of the E3 and E4 sections." % target), "",
+           table(["", "k vertices per scan, fused → decimated",
+                  "ours: truth error (mm), fused → decimated", "S-SCAPE", "ours decimated: "
+                  "height / chest / waist / hip (mm)"], rows), ""]
+    return "\n".join(out)
+
+
+BODY_PARTS = ("head", "torso", "upper_arm", "forearm", "hand", "thigh", "shin", "foot")
+E4_TITLE = {"walk": "walk", "kick": "kick", "dance": "dance", "dress": "dance in a dress"}
+
+
+def e4_measurement_errors(pm, k, mo):
+    e = pm[k].get(mo, {}).get("measurement_error_mm", {})
+    vals = []
+    for q in ("height", "chest", "waist", "hip"):
+        x = e.get(q)
+        vals.append(f1(x["mean"] if isinstance(x, dict) else x, 0, True))
+    return " / ".join(vals)
+
+
 def render_e4(ctx):
     m = ctx.json("metrics.json")
     pm = m["per_method"]
-    motions = [s.get("motion") for s in m.get("subjects", [])] or ["walk", "kick", "dance"]
+    motions = [s["sequence"] for s in m.get("subjects", [])]
     header = ["", "ours: truth error per frame (mm)", "inside the scan",
               "height / chest / waist / hip error (mm)", "S-SCAPE: truth error", "inside",
               "height / chest / waist / hip"]
     rows = []
-
-    def merr(k, mo):
-        e = pm[k].get(mo, {}).get("measurement_error_mm", {})
-        vals = []
-        for q in ("height", "chest", "waist", "hip"):
-            x = e.get(q)
-            vals.append(f1(x["mean"] if isinstance(x, dict) else x, 0, True))
-        return " / ".join(vals)
-
     for mo in motions + ["all"]:
-        r = [mo if mo != "all" else "**all**"]
+        r = [E4_TITLE.get(mo, mo) if mo != "all" else "**all**"]
         for k, _ in METHODS:
             d = pm[k].get(mo, {})
             r += [f1(d.get("truth_error_mm_per_frame_mean", {}).get("mean")),
-                  f1(d.get("inside_percent", {}).get("mean")) + " %", merr(k, mo)]
+                  f1(d.get("inside_percent", {}).get("mean")) + " %", e4_measurement_errors(pm, k, mo)]
         rows.append(r)
+    # Where the body leaves the clothes: per body part, the share of result vertices outside.
+    parts = [q for q in BODY_PARTS
+             if q in pm["ours"].get(motions[-1], {}).get("outside_percent_by_part", {})]
+    prow = []
+    for k, name in METHODS:
+        for mo in motions:
+            o = pm[k].get(mo, {}).get("outside_percent_by_part", {})
+            prow.append(["%s, %s" % (name, E4_TITLE.get(mo, mo))] + [f1(o.get(p_)) for p_ in parts])
     secs = []
     for k, name in METHODS:
         t = [pm[k][mo].get("seconds") for mo in motions if pm[k].get(mo, {}).get("seconds")]
         if t:
             secs.append("%s %s" % (name, span(t)))
+    tol = f1(1000 * m["options"].get("inside_tolerance_m", 0.005), 0)
     out = [eval_intro(ctx, m), table(header, rows), "",
            "(\"inside\": share of result vertices at most %s mm outside the scan. Fitting time "
-           "per sequence: %s.)" % (f1(1000 * m["options"].get("inside_tolerance_m", 0.005), 0),
-                                   ", ".join(secs)), ""]
+           "per sequence: %s.) Where the body leaves the clothes, %% of each part's vertices more "
+           "than %s mm outside the scan over all frames:" % (tol, ", ".join(secs), tol), "",
+           table(["%"] + [q.replace("_", " ") for q in parts], prow), ""]
     q = "_quick" if m["options"].get("quick") else ""
     for stem, alt in (("e4_truth_error", "E4 truth error per frame"),
                       ("e4_inside", "E4 share inside the scan"),
@@ -601,8 +659,7 @@ def render_budget(ctx):
                     "", table(["row", "vertex error, mean / 95 %", "height", "chest", "waist",
                                "hip"], trs), ""]
         # (each garment's rows are in budget.csv)
-        parts = [q for q in ("head", "torso", "upper_arm", "forearm", "hand", "thigh", "shin",
-                             "foot")
+        parts = [q for q in BODY_PARTS
                  if all(q in rows.get(p, {}).get(n, {}).get("vertex_error_by_part_mm", {})
                         for p in shown for n in ("pipeline", "sscape pipeline"))]
         if parts:
@@ -1094,6 +1151,7 @@ SECTIONS = {
     "e2": ("E2 dressed static scans", render_e2),
     "e3": ("E3 noisy squat", render_e3),
     "e4": ("E4 dressed motion", render_e4),
+    "coarse": ("Scans at a real capture's resolution", render_coarse),
     "bench-proxy": ("Speed: bench fit, proxy resolution", render_bench),
     "bench-full": ("Speed: bench fit, full resolution", render_bench),
     "components": ("Component benchmarks", render_components),

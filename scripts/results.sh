@@ -17,7 +17,7 @@
 #   --no-render     run the commands, do not render
 #
 # Sections (--list gives their titles; their commands are the section_* functions below):
-#   accuracy squat e1 e2 e3 e4 bench-proxy bench-full components training measurements demo
+#   accuracy squat e1 e2 e3 e4 coarse bench-proxy bench-full components training measurements demo
 #   tests budget
 # The full forms of e1..e4, bench-full, training and tests take hours on the 2-core machine.
 #
@@ -52,7 +52,7 @@ ALLOW_QUICK=0
 RUN=1
 RENDER=1
 BUILD=${BODYSHAPE_BUILD_DIR:-build}
-ALL_SECTIONS=(accuracy squat e1 e2 e3 e4 bench-proxy bench-full components training
+ALL_SECTIONS=(accuracy squat e1 e2 e3 e4 coarse bench-proxy bench-full components training
   measurements demo tests budget)
 
 usage() { sed -n '2,/^set -uo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
@@ -183,6 +183,16 @@ section_eval() {  # e1..e4 (and budget): bodyshape eval NAME, metrics.json in DI
   run "$BS" --quiet eval "$experiment" --out "$OUT/$name" --model-cache "$OUT/models" "${extra[@]}"
 }
 
+section_coarse() {  # E3 and E4 on decimated scans, metrics.json in DIR/coarse/e3 and e4
+  need "$BS" || return
+  local extra=()
+  q && extra=(--quick)
+  for e in E3 E4; do
+    run "$BS" --quiet eval "$e" --decimate 10000 --out "$OUT/coarse/${e,,}" \
+      --model-cache "$OUT/models" "${extra[@]}"
+  done
+}
+
 section_bench() {  # bench-proxy, bench-full: bodyshape bench fit, bench.json in DIR/NAME
   local name=$1 resolution=$2
   need "$BS" || return
@@ -251,6 +261,7 @@ run_section() {
     squat) section_squat ;;
     e1|e2|e3|e4) section_eval "$1" "E${1#e}" ;;
     budget) section_eval budget budget ;;
+    coarse) section_coarse ;;
     bench-proxy) section_bench bench-proxy proxy:female1605 ;;
     bench-full) section_bench bench-full full ;;
     components) section_components ;;

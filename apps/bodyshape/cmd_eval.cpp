@@ -59,6 +59,10 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
       ->check(CLI::Range(2, 1000));
   cmd->add_option("--voxel", a->sizes.voxel, "Override: scanner voxel size, metres")
       ->check(finite_range(0.002, 0.05));
+  cmd->add_option("--decimate", a->sizes.scan_vertices,
+                  "Scans decimated to at most N vertices, as real captures come (E2-E4, budget); "
+                  "0 = the fused scans")
+      ->check(decimation_target());
   cmd->add_option("--draw", a->draw,
                   "Which draw of the held-out subjects, motions and noise (E2-E4, budget): 0 is "
                   "the recorded one, N adds 100000 N to their seeds; the training database and "
@@ -69,8 +73,8 @@ const CommandRegistrar kEval(950, [](CLI::App& app) {
   cmd->footer(
       "Sizes (full / --quick): training database 114 subjects x 4 postures / 8 x 2; E1 fits\n"
       "every mesh / the standard one of the held-out half; E2 4 subjects x 5 postures at 5 mm /\n"
-      "1 x 2 at 20 mm; E3 31 frames at 10 mm / 3 at 20 mm; E4 3 motions x 15 frames at 10 mm /\n"
-      "3 x 2 at 20 mm; budget 4 populations x 10 subjects x 5 postures at 5 mm / 2 x 1 x 2 at\n"
+      "1 x 2 at 20 mm; E3 31 frames at 10 mm / 3 at 20 mm; E4 4 sequences x 15 frames at 10 mm\n"
+      "/ 4 x 2 at 20 mm; budget 4 populations x 10 subjects x 5 postures at 5 mm / 2 x 1 x 2 at\n"
       "20 mm. --quick also caps the fits' iterations (docs/EVAL.md). Seeds are fixed\n"
       "(metrics.json records them); --draw picks other test subjects.");
   cmd->callback([a] {

@@ -133,6 +133,11 @@ const CommandRegistrar kSynth(200, [](CLI::App& app) {
     c->add_option("--voxel", s.voxel, "Scanner resolution (TSDF voxel size), metres")
         ->capture_default_str()
         ->check(finite_range(0.001, 0.05));
+    c->add_option("--decimate", s.o.scanner.max_vertices,
+                  "Decimate every scan to at most N vertices (quadric edge collapse), as a capture "
+                  "system exports them (real captures: 5 000-20 000); 0 = the fused mesh")
+        ->capture_default_str()
+        ->check(decimation_target());
     c->add_option("--skinning", s.skinning,
                   "How the body and its garments are posed: lbs (linear blend skinning, "
                   "MakeHuman's) or dqs (dual quaternion skinning)")

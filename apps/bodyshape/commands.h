@@ -48,4 +48,16 @@ inline CLI::Validator finite_range(double lo, double hi) {
       description.str());
 }
 
+/// A check for `--decimate N`: 0 (no decimation) or a vertex count in [100, 10 000 000].
+inline CLI::Validator decimation_target() {
+  return CLI::Validator(
+      [](std::string& input) -> std::string {
+        int n = -1;
+        if (!CLI::detail::lexical_cast(input, n) || !(n == 0 || (n >= 100 && n <= 10000000)))
+          return "'" + input + "' is neither 0 nor a vertex count in [100, 10000000]";
+        return {};
+      },
+      "0 or INT in [100 - 10000000]");
+}
+
 }  // namespace bodyshape::cli

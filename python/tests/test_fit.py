@@ -93,6 +93,19 @@ def test_synth_scan_matches_the_files_and_the_cli(scan_set, work, cli):
     assert Vb.shape == (1605, 3)
 
 
+def test_decimated_scans_match_the_cli(work, cli):
+    seq = bodyshape.synth_sequence("walk", 2, max_frames=1, seed=3, resolution=RESOLUTION,
+                                   voxel=0.01, decimate=3000, out=work / "walk-3k")
+    V, F = seq.scans[0]
+    assert 2900 <= len(V) <= 3000
+    cli("-q", "synth", "sequence", "--out", work / "cli-walk-3k", "--motion", "walk", "--frames",
+        2, "--seed", 3, "--resolution", RESOLUTION, "--voxel", 0.01, "--decimate", 3000)
+    V2, F2 = bodyshape.read_mesh(work / "cli-walk-3k/scans/000.ply")
+    assert np.array_equal(V2, V) and np.array_equal(F2, F)
+    with pytest.raises(ValueError, match="decimate: expected 0 or a vertex count"):
+        bodyshape.synth_scan(1, decimate=50)
+
+
 def test_fit_matches_the_cli(python_fit, cli_fit, model):
     result = json.loads((cli_fit / "result.json").read_text())
     for k, v in python_fit.measurements.items():

@@ -59,13 +59,15 @@ inline std::string fnv1a_hex(const std::string& s) {
 }
 
 inline json sizes_json(const EvalSizes& s) {
-  return {{"database_subjects", s.database_subjects},
-          {"database_postures", s.database_postures},
-          {"test_subjects", s.test_subjects},
-          {"test_postures", s.test_postures},
-          {"frames", s.frames},
-          {"voxel_m", s.voxel},
-          {"canonical_landmarks", s.canonical_landmarks}};
+  json j = {{"database_subjects", s.database_subjects},
+            {"database_postures", s.database_postures},
+            {"test_subjects", s.test_subjects},
+            {"test_postures", s.test_postures},
+            {"frames", s.frames},
+            {"voxel_m", s.voxel},
+            {"canonical_landmarks", s.canonical_landmarks}};
+  if (s.scan_vertices > 0) j["scan_vertices"] = s.scan_vertices;
+  return j;
 }
 
 inline json seeds_json(const EvalSeeds& s) {
@@ -198,6 +200,7 @@ class Context {
     take(sizes.test_postures, v.test_postures);
     take(sizes.frames, v.frames);
     take(sizes.voxel, v.voxel);
+    take(sizes.scan_vertices, v.scan_vertices);
     take(sizes.canonical_landmarks, v.canonical_landmarks);
     if (sizes.database_subjects < 4)
       throw InvalidInput("eval: the training database needs at least 4 subjects, not " +
@@ -215,6 +218,9 @@ class Context {
     if (e != Experiment::kE1 && !(sizes.voxel >= 0.002 && sizes.voxel <= 0.05))
       throw InvalidInput("eval: voxel size " + std::to_string(sizes.voxel) +
                          " m outside [0.002, 0.05]");
+    if (sizes.scan_vertices != 0 && sizes.scan_vertices < 100)
+      throw InvalidInput("eval: scans decimated to " + std::to_string(sizes.scan_vertices) +
+                         " vertices; give 0 (no decimation) or at least 100");
     out = o.out;
     fs::create_directories(out);
     fit_ours = o.fit;
@@ -427,6 +433,7 @@ inline ScanSetOptions scan_options(const Context& c, const fs::path& dir, std::u
   so.skinning = c.options.skinning;
   so.scanner.voxel_size = c.sizes.voxel;
   so.scanner.pixel_size = c.sizes.voxel / 2;  // several rays per voxel, as the default ratio
+  so.scanner.max_vertices = c.sizes.scan_vertices;
   return so;
 }
 

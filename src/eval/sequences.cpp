@@ -2,6 +2,7 @@
 #include "bodyshape/eval/eval.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -198,46 +199,67 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
 // ---------------------------------------------------------------------------------------------
 // E4: dressed motion (DESIGN §11, beyond the paper).
 
+// E4's sequences: three motions in casual suits, and a dance in a dress (a skirt that swings
+// away from the legs, the hardest case for "the body lies under the clothes").
+struct E4Sequence {
+  const char* name;
+  Motion motion;
+  bool dress;  ///< female_elegantsuit01 on a female subject; else a casual suit
+};
+constexpr E4Sequence kE4Sequences[] = {{"walk", Motion::kWalk, false},
+                                       {"kick", Motion::kKick, false},
+                                       {"dance", Motion::kDance, false},
+                                       {"dress", Motion::kDance, true}};
+constexpr int kNumE4 = 4;
+
 EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
   Context c(Experiment::kE4, factory, options);
   const Trained t = c.train(all_subjects(c.sizes), "all");
+  const std::vector<BodyPart> parts = body_parts(t.ours.rigged);
   const int N = c.sizes.frames;
-  const Motion motions[3] = {Motion::kWalk, Motion::kKick, Motion::kDance};
-  std::ostringstream csv, mcsv;
-  csv << "method,motion,frame,truth_error_mean_mm,truth_error_sd_mm,inside_percent,"
+  std::ostringstream csv, mcsv, pcsv;
+  csv << "method,sequence,frame,truth_error_mean_mm,truth_error_sd_mm,inside_percent,"
          "mean_dist_to_scan_mm,status\n";
-  mcsv << "method,motion,height_err_mm,waist_err_mm,chest_err_mm,hip_err_mm\n";
+  mcsv << "method,sequence,height_err_mm,waist_err_mm,chest_err_mm,hip_err_mm\n";
+  pcsv << "method,sequence,part,outside_percent\n";
   std::vector<double> merr[2][4];
   std::vector<double> truth_all[2], inside_all[2];
-  // [method][motion] per-frame series
-  std::vector<double> te[2][3], in[2][3];
+  // [method][sequence] per-frame series
+  std::vector<double> te[2][kNumE4], in[2][kNumE4];
   json per_method, subjects = json::array();
-  for (int mi = 0; mi < 3; ++mi) {
-    const std::string motion = to_string(motions[mi]);
+  for (int mi = 0; mi < kNumE4; ++mi) {
+    const E4Sequence& sq = kE4Sequences[mi];
+    const std::string name = sq.name;
     const std::uint64_t seed = c.options.seeds.e4 + std::uint64_t(mi);
-    const ShapeParameters person = sample_population(1, seed, factory.model())[0];
+    // The dress needs a woman: the first female of the seed's draws.
+    ShapeParameters person = sample_population(1, seed, factory.model())[0];
+    for (std::uint64_t k = 1; sq.dress && person.macro.gender >= 0.5; ++k)
+      person = sample_population(1, seed + 1000 * k, factory.model())[0];
     const bool male = person.macro.gender >= 0.5;
-    ScanSetOptions so = scan_options(c, c.out / "data" / "e4" / motion, seed, t.ours.topology);
+    ScanSetOptions so = scan_options(c, c.out / "data" / "e4" / name, seed, t.ours.topology);
     so.shape = person;
-    so.clothes = {casual_clothes(male, mi + 1), "shoes03"};
-    so.progress = [&](int d, int n) { c.progress("scans: " + motion, d, n); };
-    generate_sequence(factory, motions[mi], N, so);
+    so.clothes = {sq.dress ? "female_elegantsuit01" : casual_clothes(male, mi + 1), "shoes03"};
+    so.progress = [&](int d, int n) { c.progress("scans: " + name, d, n); };
+    generate_sequence(factory, sq.motion, N, so);
     const ScanSetFiles set = read_scan_set(so.out);
     const std::vector<Mesh> scans = read_meshes(set.scans);
     const Measurements truth = truth_in_topology(factory, person, t);
-    subjects.push_back({{"motion", motion},
+    subjects.push_back({{"sequence", name},
+                        {"motion", to_string(sq.motion)},
                         {"seed", seed},
                         {"male", male},
                         {"clothes", so.clothes},
                         {"truth_mm", measurements_mm(truth)},
                         {"truth_hm08_mm", measurements_mm(set.truth)}});
     for (int m : {kOurs, kSscape}) {
-      c.progress(std::string("fit ") + kMethod[m] + ": " + motion, 0, 1);
-      const FitOutcome f = c.fit(m, t, FitMode::kSequence, scans, {set.landmarks[0]},
-                                 "e4_" + motion, strings(set.scans));
+      c.progress(std::string("fit ") + kMethod[m] + ": " + name, 0, 1);
+      const FitOutcome f = c.fit(m, t, FitMode::kSequence, scans, {set.landmarks[0]}, "e4_" + name,
+                                 strings(set.scans));
       te[m][mi].assign(size_t(N), nan());
       in[m][mi].assign(size_t(N), nan());
       std::vector<double> sdv(size_t(N), nan()), dv(size_t(N), nan());
+      // Per body part: result vertices more than the tolerance outside the scan, all frames.
+      std::array<double, kNumBodyParts> outside{}, counted{};
       if (f.ok) {
         for (const FrameFit& fr : f.run.frames) {
           if (!fr.ok) continue;
@@ -246,36 +268,51 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
               sample_stats(to_truth_mm(fr.body, read_mesh(set.truth_bodies[i]).V));
           te[m][mi][i] = st.mean;
           sdv[i] = st.sd;
-          in[m][mi][i] = 100.0 * fraction_inside(fr.body, scans[i], c.options.inside_tolerance);
+          const Eigen::VectorXd sd = signed_distances(fr.body, scans[i]);
+          int inside = 0;
+          for (Eigen::Index v = 0; v < sd.size(); ++v) {
+            const bool out = sd(v) > c.options.inside_tolerance;
+            inside += !out;
+            const size_t q = size_t(parts[size_t(v)]);
+            outside[q] += out;
+            counted[q] += 1;
+          }
+          in[m][mi][i] = 100.0 * inside / double(sd.size());
           dv[i] = sample_stats(to_surface_mm(fr.body, scans[i])).mean;
           truth_all[m].push_back(st.mean);
           inside_all[m].push_back(in[m][mi][i]);
         }
         const auto e = measurement_errors_mm(f.run.shape.measurements, truth);
-        mcsv << kMethod[m] << ',' << motion;
+        mcsv << kMethod[m] << ',' << name;
         for (int q = 0; q < 4; ++q) {
           merr[m][q].push_back(e[size_t(q)]);
           mcsv << ',' << fmt(e[size_t(q)]);
         }
         mcsv << "\n";
-        per_method[kMethod[m]][motion]["measurement_error_mm"] = {
+        per_method[kMethod[m]][name]["measurement_error_mm"] = {
             {"height", e[0]}, {"waist", e[1]}, {"chest", e[2]}, {"hip", e[3]}};
+        for (int q = 0; q < kNumBodyParts; ++q) {
+          const double pct =
+              counted[size_t(q)] > 0 ? 100.0 * outside[size_t(q)] / counted[size_t(q)] : nan();
+          per_method[kMethod[m]][name]["outside_percent_by_part"]
+                    [std::string(kBodyPartNames[size_t(q)])] = pct;
+          pcsv << kMethod[m] << ',' << name << ',' << kBodyPartNames[size_t(q)] << ',' << fmt(pct)
+               << "\n";
+        }
       }
       for (int i = 0; i < N; ++i)
-        csv << kMethod[m] << ',' << motion << ',' << i + 1 << ',' << fmt(te[m][mi][size_t(i)])
-            << ',' << fmt(sdv[size_t(i)]) << ',' << fmt(in[m][mi][size_t(i)]) << ','
-            << fmt(dv[size_t(i)]) << ',' << (std::isnan(te[m][mi][size_t(i)]) ? "failed" : "ok")
-            << "\n";
+        csv << kMethod[m] << ',' << name << ',' << i + 1 << ',' << fmt(te[m][mi][size_t(i)]) << ','
+            << fmt(sdv[size_t(i)]) << ',' << fmt(in[m][mi][size_t(i)]) << ',' << fmt(dv[size_t(i)])
+            << ',' << (std::isnan(te[m][mi][size_t(i)]) ? "failed" : "ok") << "\n";
       std::vector<double> ok_te, ok_in;
       for (int i = 0; i < N; ++i)
         if (!std::isnan(te[m][mi][size_t(i)])) {
           ok_te.push_back(te[m][mi][size_t(i)]);
           ok_in.push_back(in[m][mi][size_t(i)]);
         }
-      per_method[kMethod[m]][motion]["truth_error_mm_per_frame_mean"] =
-          to_json(sample_stats(ok_te));
-      per_method[kMethod[m]][motion]["inside_percent"] = to_json(sample_stats(ok_in));
-      per_method[kMethod[m]][motion]["seconds"] = f.seconds;
+      per_method[kMethod[m]][name]["truth_error_mm_per_frame_mean"] = to_json(sample_stats(ok_te));
+      per_method[kMethod[m]][name]["inside_percent"] = to_json(sample_stats(ok_in));
+      per_method[kMethod[m]][name]["seconds"] = f.seconds;
     }
   }
   for (int m : {kOurs, kSscape}) {
@@ -288,21 +325,25 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
   }
   c.write_csv("e4_frames.csv", csv.str());
   c.write_csv("e4_measurements.csv", mcsv.str());
+  c.write_csv("e4_outside_by_part.csv", pcsv.str());
   c.metrics["per_method"] = per_method;
   c.metrics["subjects"] = subjects;
   c.metrics["protocol"] =
-      "held-out dressed subjects walking, kicking, dancing (" + std::to_string(N) +
+      "held-out dressed subjects walking, kicking, dancing in casual suits and dancing in a "
+      "dress (" +
+      std::to_string(N) +
       " frames each), tracked by both methods with landmarks given on frame 1 only; per frame "
       "the mean distance of each result vertex to its ground-truth vertex and the share of "
-      "result vertices inside the scan (signed distance ≤ inside_tolerance_m); measurement "
-      "errors (estimate − truth) of the one shape estimate per sequence";
+      "result vertices inside the scan (signed distance ≤ inside_tolerance_m), per body part "
+      "the share outside over all frames; measurement errors (estimate − truth) of the one "
+      "shape estimate per sequence";
   c.metrics["headline"] = {{"ours_truth_error_mm", sample_stats(truth_all[0]).mean},
                            {"sscape_truth_error_mm", sample_stats(truth_all[1]).mean},
                            {"ours_inside_percent", sample_stats(inside_all[0]).mean},
                            {"sscape_inside_percent", sample_stats(inside_all[1]).mean}};
   c.progress("plots", 0, 3);
   auto per_frame_plot = [&](const std::string& name, const std::string& title,
-                            const std::string& ylabel, std::vector<double>(&v)[2][3]) {
+                            const std::string& ylabel, std::vector<double>(&v)[2][kNumE4]) {
     Plot p;
     p.title = title;
     p.xlabel = "frame";
@@ -311,9 +352,9 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
     p.legend = LegendPosition::kBelow;
     p.xtics = N > 15 ? 5 : 1;
     for (int m : {kOurs, kSscape})
-      for (int mi = 0; mi < 3; ++mi) {
+      for (int mi = 0; mi < kNumE4; ++mi) {
         PlotSeries s;
-        s.title = std::string(kMethodTitle[m]) + ", " + to_string(motions[mi]);
+        s.title = std::string(kMethodTitle[m]) + ", " + kE4Sequences[mi].name;
         for (int i = 0; i < N; ++i)
           if (!std::isnan(v[m][mi][size_t(i)])) {
             s.x.push_back(i + 1);

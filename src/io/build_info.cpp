@@ -3,6 +3,7 @@
 #include <csv.h>
 #include <curl/curl.h>
 #include <embree3/rtcore_config.h>
+#include <meshoptimizer.h>
 #include <omp.h>
 #include <openssl/crypto.h>
 #include <openvdb/version.h>
@@ -40,6 +41,10 @@ std::vector<LibraryVersion> library_versions() {
        "k-d trees for nearest neighbours"},
       {"Embree", RTC_VERSION_STRING, "ray casting of the virtual scanner"},
       {"OpenVDB", OPENVDB_LIBRARY_VERSION_STRING, "TSDF volume and mesh extraction of the scanner"},
+      {"meshoptimizer",
+       dotted(MESHOPTIMIZER_VERSION / 1000, MESHOPTIMIZER_VERSION / 10 % 100,
+              MESHOPTIMIZER_VERSION % 10),
+       "decimation of scans"},
       {"libcurl", curl && curl->version ? curl->version : LIBCURL_VERSION, "asset download"},
       {"OpenSSL", OpenSSL_version(OPENSSL_VERSION_STRING), "SHA-256 of the assets"},
       {"libzip", zip_libzip_version(), "model files (.npz)"},

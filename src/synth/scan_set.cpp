@@ -235,6 +235,7 @@ ScanSetResult generate(const BodyFactory& factory, const ScanSetOptions& o, int 
   s["resolution"] = o.resolution;
   s["skinning"] = enum_name(kSkinningNames, o.skinning);
   s["voxel_size"] = o.scanner.voxel_size;
+  s["max_scan_vertices"] = o.scanner.max_vertices;
   s["frames"] = w.frames;
   write_text_atomic(o.out / "truth/subject.json", s.dump(1) + "\n");
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

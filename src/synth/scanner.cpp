@@ -12,6 +12,7 @@
 
 #include "bodyshape/core/clock.h"
 #include "bodyshape/core/error.h"
+#include "bodyshape/mesh/simplify.h"
 #include "synth/scanner_detail.h"
 
 namespace bodyshape {
@@ -151,6 +152,8 @@ std::string ScanResult::summary() const {
     << " vertices, " << scan.F.rows() << " faces, " << components_kept << " components kept, "
     << components_dropped << " dropped; ray casting " << raycast_seconds << " s, fusion "
     << fusion_seconds << " s, extraction " << extraction_seconds << " s";
+  if (decimation_seconds > 0)
+    s << "; decimated from " << fused_vertices << " vertices in " << decimation_seconds << " s";
   return s.str();
 }
 
@@ -304,6 +307,12 @@ ScanResult scan(const std::vector<Mesh>& meshes, const ScannerOptions& options) 
   const double raycast = seconds_since(t0);
   r.scan = fuse_depth_maps(maps, options, &r);
   r.raycast_seconds = raycast;
+  r.fused_vertices = static_cast<std::size_t>(r.scan.V.rows());
+  if (options.max_vertices > 0 && r.scan.V.rows() > options.max_vertices) {
+    const auto t1 = Clock::now();
+    r.scan = simplify(r.scan, options.max_vertices).mesh;
+    r.decimation_seconds = seconds_since(t1);
+  }
   return r;
 }
 

@@ -86,6 +86,10 @@ inline void check_options(const ScannerOptions& o) {
   if (o.cameras_per_ring < 0) throw InvalidInput("ScannerOptions.cameras_per_ring must be >= 0");
   if (o.min_component_faces < 0)
     throw InvalidInput("ScannerOptions.min_component_faces must be >= 0");
+  if (o.max_vertices != 0 && o.max_vertices < 100)
+    throw InvalidInput(
+        "ScannerOptions.max_vertices must be 0 (no decimation) or at least 100 (got " +
+        std::to_string(o.max_vertices) + ")");
 }
 
 inline double truncation_of(const ScannerOptions& o) {

@@ -16,6 +16,7 @@
 #include "bodyshape/io/atomic_file.h"
 #include "bodyshape/io/mesh_io.h"
 #include "bodyshape/mesh/primitives.h"
+#include "bodyshape/skeleton/rigged_template.h"
 #include "fit/model_fixtures.h"
 #include "test_util.h"
 
@@ -179,11 +180,16 @@ TEST(Eval, E4QuickDressedMotion) {
   const TempDir tmp;
   const EvalResult r = run_e4(testing::test_factory(), quick_options(tmp.path()));
   std::cout << r.summary() << "\n";
-  const json m =
-      expect_complete(r, tmp.path(), Experiment::kE4, {"e4_frames.csv", "e4_measurements.csv"},
-                      {"e4_truth_error", "e4_inside", "e4_measurements"});
+  const json m = expect_complete(r, tmp.path(), Experiment::kE4,
+                                 {"e4_frames.csv", "e4_measurements.csv", "e4_outside_by_part.csv"},
+                                 {"e4_truth_error", "e4_inside", "e4_measurements"});
+  // The dress is worn by a woman.
+  ASSERT_EQ(m["subjects"].size(), 4u);
+  EXPECT_EQ(m["subjects"][3]["sequence"], "dress");
+  EXPECT_EQ(m["subjects"][3]["clothes"][0], "female_elegantsuit01");
+  EXPECT_FALSE(m["subjects"][3]["male"].get<bool>());
   for (const char* method : {"ours", "sscape"})
-    for (const char* motion : {"walk", "kick", "dance"}) {
+    for (const char* motion : {"walk", "kick", "dance", "dress"}) {
       const json& j = m["per_method"][method][motion];
       EXPECT_EQ(j["truth_error_mm_per_frame_mean"]["count"],
                 default_sizes(Experiment::kE4, true).frames)
@@ -192,6 +198,18 @@ TEST(Eval, E4QuickDressedMotion) {
       EXPECT_GE(inside, 0);
       EXPECT_LE(inside, 100);
       EXPECT_TRUE(j.contains("measurement_error_mm")) << method << motion;
+      // Per part, the share outside the scan; over all parts it is what "inside" leaves.
+      ASSERT_EQ(j["outside_percent_by_part"].size(), size_t(kNumBodyParts)) << method << motion;
+      double outside_max = 0, outside_min = 100;
+      for (const auto& [part, pct] : j["outside_percent_by_part"].items()) {
+        ASSERT_TRUE(pct.is_number()) << part;
+        outside_max = std::max(outside_max, pct.get<double>());
+        outside_min = std::min(outside_min, pct.get<double>());
+      }
+      EXPECT_GE(outside_min, 0);
+      EXPECT_LE(outside_max, 100);
+      EXPECT_GE(outside_max + 1e-9, 100 - inside) << method << motion;
+      EXPECT_LE(outside_min - 1e-9, 100 - inside) << method << motion;
     }
 }
 

@@ -128,6 +128,31 @@ TEST_F(SphereScan, WellSeenRegionHasNoHolesAndTheBottomIsAHole) {
   EXPECT_EQ(euler_characteristic(result_->scan), 1);
 }
 
+TEST_F(SphereScan, DecimatedToACapturesSizeStaysOnTheSphereWithItsHole) {
+  // The same scan exported at 3 000 vertices: its vertices are fused ones (on the sphere within
+  // a tenth of a voxel), the bottom hole stays one loop, the normals stay outward.
+  ScannerOptions o;
+  o.max_vertices = 3000;
+  const ScanResult r = scan({*sphere_}, o);
+  std::cout << r.summary() << "\n";
+  const Mesh& s = r.scan;
+  EXPECT_LE(s.V.rows(), 3000);
+  EXPECT_GE(s.V.rows(), 2900);
+  EXPECT_EQ(r.fused_vertices, std::size_t(result_->scan.V.rows()));
+  EXPECT_GT(r.decimation_seconds, 0);
+  const Eigen::ArrayXd d =
+      ((s.V.rowwise() - kCentre.transpose()).rowwise().norm().array() - kRadius).abs();
+  EXPECT_LE(d.maxCoeff(), 0.1 * kVoxel);
+  EXPECT_EQ(boundary_loops(s.F).size(), 1u);
+  EXPECT_EQ(euler_characteristic(s), 1);
+  ASSERT_TRUE(s.has_normals());
+  const Eigen::MatrixXd radial = (s.V.rowwise() - kCentre.transpose()).rowwise().normalized();
+  EXPECT_GT((s.N.array() * radial.array()).rowwise().sum().minCoeff(), 0.9);
+  // A target above the fused size leaves the scan as it is.
+  o.max_vertices = int(result_->scan.V.rows());
+  EXPECT_EQ(scan({*sphere_}, o).scan.V, result_->scan.V);
+}
+
 TEST(Scanner, SphereSeenFromEverySideIsClosed) {
   Mesh s = icosphere(0.3, 4);
   ScannerOptions o;
@@ -342,6 +367,11 @@ TEST(Scanner, RejectsBadOptions) {
   o = {};
   o.truncation = 0.001;  // less than a voxel
   EXPECT_THROW(scan({s}, o), InvalidInput);
+  for (int n : {-1, 1, 99}) {
+    o = {};
+    o.max_vertices = n;
+    EXPECT_THROW(scan({s}, o), InvalidInput) << n;
+  }
   EXPECT_THROW(scan({}, {}), InvalidInput);
   Mesh broken = s;
   broken.F(0, 0) = 100000;

@@ -15,9 +15,10 @@
 //   E3 synthetic motion: a held-out bare subject's squat (31 frames, frame 16 the deepest) as
 //      scanned, and with Gaussian noise, outliers and holes; per frame the mean ± sd of the
 //      distance of the result to the uncorrupted frame; the drift |err(i) − err(32 − i)|.
-//   E4 dressed motion (beyond the paper): walk, kick and dance of dressed held-out subjects;
-//      per frame the ground-truth body error and the share of the estimated body inside the
-//      scan; the measurement errors of the shape estimate.
+//   E4 dressed motion (beyond the paper): walk, kick and dance of held-out subjects in casual
+//      suits, and a dance in a dress; per frame the ground-truth body error and the share of
+//      the estimated body inside the scan; per body part the share outside it; the
+//      measurement errors of the shape estimate.
 //   budget: where the error of the shape estimate arises, step by step (run_budget).
 //
 // Held-out subjects are drawn from their own seeds (9000 + …), never from the training
@@ -50,7 +51,7 @@ struct EvalSeeds {
   std::uint64_t database = 1;   ///< the training database (generate_database)
   std::uint64_t e2 = 9000;      ///< E2 subject k: seed e2 + k
   std::uint64_t e3 = 9100;      ///< E3 subject
-  std::uint64_t e4 = 9200;      ///< E4 motion m (walk, kick, dance): seed e4 + m
+  std::uint64_t e4 = 9200;      ///< E4 sequence m (walk, kick, dance, dress): seed e4 + m
   std::uint64_t noise = 9300;   ///< E3 corruption c, frame i: seed noise + 1000 c + i
   std::uint64_t budget = 9400;  ///< budget population p, subject k: seed budget + 100 p + k
 };
@@ -63,6 +64,9 @@ struct EvalSizes {
   int test_postures = 0;      ///< E1: meshes fitted per held-out subject; E2: postures per subject
   int frames = 0;             ///< E3: squat frames (odd: the deepest in the middle); E4: per motion
   double voxel = 0;           ///< scanner voxel size (scan resolution), metres
+  /// Scans decimated to at most this many vertices (ScannerOptions::max_vertices; E2-E4 and the
+  /// budget); 0 keeps the fused scans.
+  int scan_vertices = 0;
   int canonical_landmarks = 0;  ///< canonical-form sources of the landmark model (training)
 };
 

@@ -92,6 +92,13 @@ struct ScannerOptions {
   /// Drop connected components of the fused mesh with fewer faces than this (specks fused from
   /// a few grazing rays). 0 keeps everything.
   int min_component_faces = 100;
+
+  // --- Export (scan) ---
+  /// Decimate the fused mesh to at most this many vertices by quadric edge collapse
+  /// (mesh/simplify.h), as a capture system's software exports its scans: real captures come at
+  /// 5–20 k vertices, a 5 mm fusion of a person at about 100 k. 0 keeps the fused mesh;
+  /// otherwise at least 100.
+  int max_vertices = 0;
 };
 
 /// What the scanner did.
@@ -104,10 +111,12 @@ struct ScanResult {
   std::size_t grid_memory_bytes = 0;  ///< memory of the sparse TSDF grid (OpenVDB memUsage)
   int components_kept = 0;
   int components_dropped = 0;
-  double raycast_seconds = 0;     ///< set by scan() (fuse_depth_maps leaves it alone)
-  double fusion_seconds = 0;      ///< TSDF integration
-  double extraction_seconds = 0;  ///< mesh extraction, masking, normals, component filtering
-  std::string summary() const;    ///< one line: cameras, rays, voxels, faces, timings
+  double raycast_seconds = 0;      ///< set by scan() (fuse_depth_maps leaves it alone)
+  double fusion_seconds = 0;       ///< TSDF integration
+  double extraction_seconds = 0;   ///< mesh extraction, masking, normals, component filtering
+  std::size_t fused_vertices = 0;  ///< vertices of the fused mesh, before any decimation
+  double decimation_seconds = 0;   ///< ScannerOptions::max_vertices (0 when not decimated)
+  std::string summary() const;     ///< one line: cameras, rays, voxels, faces, timings
 };
 
 /// Ring cameras around `box` (ScannerOptions camera fields) plus `options.extra_cameras`.
@@ -130,7 +139,8 @@ std::vector<DepthMap> render_depth_maps(const std::vector<Mesh>& meshes,
 Mesh fuse_depth_maps(const std::vector<DepthMap>& maps, const ScannerOptions& options,
                      ScanResult* result = nullptr);
 
-/// The whole scanner: cameras around the bounding box of all meshes, depth maps, fusion.
+/// The whole scanner: cameras around the bounding box of all meshes, depth maps, fusion, and
+/// the decimation to `options.max_vertices`.
 ScanResult scan(const std::vector<Mesh>& meshes, const ScannerOptions& options = {});
 
 // --- Checks shared with the synthetic-data tests ---
