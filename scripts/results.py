@@ -541,12 +541,15 @@ def render_coarse(ctx):
             nv = [scan_vertex_mean(os.path.join(d, "data", e, c))
                   for d in (os.path.join(ctx.out, e), ctx.path(e))]
             r = ["E%s %s" % (e[1], E4_TITLE.get(c, c) if e == "e4" else c),
-                 "%s → %s" % (f1(nv[0] / 1000 if nv[0] else None), f1(nv[1] / 1000 if nv[1] else None))]
-            for k, _ in METHODS:
-                def te(mm):
-                    return (mm or {}).get("per_method", {}).get(k, {}).get(c, {}).get(
-                        "truth_error_mm_per_frame_mean", {}).get("mean")
-                r.append("%s → %s" % (f1(te(fused)), f1(te(coarse))))
+                 "%s → %s" % (f1(nv[0] / 1000), f1(nv[1] / 1000)) if nv[0] and nv[1] else ""]
+
+            def stat(mm, k, key):
+                v = (mm or {}).get("per_method", {}).get(k, {}).get(c, {}).get(key, {})
+                return v.get("per_frame_mean", v).get("mean")
+            for k, key in (("ours", "truth_error_mm_per_frame_mean"),
+                           ("sscape", "truth_error_mm_per_frame_mean"),
+                           ("ours", "fitted_landmark_error_mm")):
+                r.append("%s → %s" % (f1(stat(fused, k, key)), f1(stat(coarse, k, key))))
             r.append(e4_measurement_errors(coarse["per_method"], "ours", c) if e == "e4" else "")
             rows.append(r)
     out = [ctx.provenance(),
@@ -554,8 +557,9 @@ def render_coarse(ctx):
                 "(`--decimate`, quadric edge collapse after fusion, before the noise), beside "
                 "the fused scans of the E3 and E4 sections." % target), "",
            table(["", "k vertices per scan, fused → decimated",
-                  "ours: truth error (mm), fused → decimated", "S-SCAPE", "ours decimated: "
-                  "height / chest / waist / hip (mm)"], rows), ""]
+                  "ours: truth error (mm), fused → decimated", "S-SCAPE",
+                  "ours: fitted landmarks", "ours decimated: height / chest / waist / hip (mm)"],
+                 rows), ""]
     return "\n".join(out)
 
 
@@ -577,15 +581,20 @@ def render_e4(ctx):
     pm = m["per_method"]
     motions = [s["sequence"] for s in m.get("subjects", [])]
     header = ["", "ours: truth error per frame (mm)", "inside the scan",
+              "landmarks: step 1 / fitted, mean (worst)",
               "height / chest / waist / hip error (mm)", "S-SCAPE: truth error", "inside",
-              "height / chest / waist / hip"]
+              "landmarks", "height / chest / waist / hip"]
     rows = []
     for mo in motions + ["all"]:
         r = [E4_TITLE.get(mo, mo) if mo != "all" else "**all**"]
         for k, _ in METHODS:
             d = pm[k].get(mo, {})
+            lm = " / ".join("%s (%s)" % (f1(d[w]["per_frame_mean"]["mean"]), f1(d[w]["worst"], 0))
+                            for w in ("landmark_error_mm", "fitted_landmark_error_mm")
+                            ) if mo != "all" else ""
             r += [f1(d.get("truth_error_mm_per_frame_mean", {}).get("mean")),
-                  f1(d.get("inside_percent", {}).get("mean")) + " %", e4_measurement_errors(pm, k, mo)]
+                  f1(d.get("inside_percent", {}).get("mean")) + " %", lm,
+                  e4_measurement_errors(pm, k, mo)]
         rows.append(r)
     # Where the body leaves the clothes: per body part, the share of result vertices outside.
     parts = [q for q in BODY_PARTS
@@ -602,9 +611,11 @@ def render_e4(ctx):
             secs.append("%s %s" % (name, span(t)))
     tol = f1(1000 * m["options"].get("inside_tolerance_m", 0.005), 0)
     out = [eval_intro(ctx, m), table(header, rows), "",
-           "(\"inside\": share of result vertices at most %s mm outside the scan. Fitting time "
-           "per sequence: %s.) Where the body leaves the clothes, %% of each part's vertices more "
-           "than %s mm outside the scan over all frames:" % (tol, ", ".join(secs), tol), "",
+           "(\"inside\": share of result vertices at most %s mm outside the scan; landmarks: "
+           "distance to the true ones of step 1's and of the fitted body's landmarks on frames "
+           "2–%s, the mean over frames and landmarks and the worst single one, mm. Fitting time per sequence: %s.) Where the body leaves the clothes, %% of each part's vertices more "
+           "than %s mm outside the scan over all frames:" % (
+               tol, m["options"]["sizes"].get("frames"), ", ".join(secs), tol), "",
            table(["%"] + [q.replace("_", " ") for q in parts], prow), ""]
     q = "_quick" if m["options"].get("quick") else ""
     for stem, alt in (("e4_truth_error", "E4 truth error per frame"),

@@ -199,6 +199,33 @@ EvalResult run_e3(const BodyFactory& factory, const EvalOptions& options) {
 // ---------------------------------------------------------------------------------------------
 // E4: dressed motion (DESIGN §11, beyond the paper).
 
+// The tracked landmarks of a sequence (frames 2..N) against the true ones: per frame the mean
+// over the 14, and the worst single landmark.
+struct TrackedLandmarks {
+  std::vector<double> mean;
+  double worst = 0;
+  std::string where;
+  int frames_over = 0;  // frames with a landmark more than 30 mm off
+
+  void add(const LandmarkPositions& estimate, const LandmarkPositions& truth, int frame) {
+    const Eigen::VectorXd d = (estimate - truth).rowwise().norm() * 1000;
+    Eigen::Index k = 0;
+    const double dmax = d.maxCoeff(&k);
+    mean.push_back(d.mean());
+    frames_over += dmax > 30;
+    if (dmax > worst) {
+      worst = dmax;
+      where = std::string(kLandmarkNames[size_t(k)]) + ", frame " + std::to_string(frame + 1);
+    }
+  }
+  json to_json_value() const {
+    return {{"per_frame_mean", to_json(sample_stats(mean))},
+            {"worst", worst},
+            {"worst_at", where},
+            {"frames_over_30_mm", frames_over}};
+  }
+};
+
 // E4's sequences: three motions in casual suits, and a dance in a dress (a skirt that swings
 // away from the legs, the hardest case for "the body lies under the clothes").
 struct E4Sequence {
@@ -260,6 +287,8 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
       std::vector<double> sdv(size_t(N), nan()), dv(size_t(N), nan());
       // Per body part: result vertices more than the tolerance outside the scan, all frames.
       std::array<double, kNumBodyParts> outside{}, counted{};
+      // Step 1's landmarks, and the landmark vertices of the fitted T_i (on the scan).
+      TrackedLandmarks predicted, fitted;
       if (f.ok) {
         for (const FrameFit& fr : f.run.frames) {
           if (!fr.ok) continue;
@@ -268,6 +297,10 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
               sample_stats(to_truth_mm(fr.body, read_mesh(set.truth_bodies[i]).V));
           te[m][mi][i] = st.mean;
           sdv[i] = st.sd;
+          if (!fr.landmarks_given) {
+            predicted.add(fr.landmarks, set.landmarks[i], int(i));
+            fitted.add(fr.fitted_landmarks, set.landmarks[i], int(i));
+          }
           const Eigen::VectorXd sd = signed_distances(fr.body, scans[i]);
           int inside = 0;
           for (Eigen::Index v = 0; v < sd.size(); ++v) {
@@ -313,6 +346,8 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
       per_method[kMethod[m]][name]["truth_error_mm_per_frame_mean"] = to_json(sample_stats(ok_te));
       per_method[kMethod[m]][name]["inside_percent"] = to_json(sample_stats(ok_in));
       per_method[kMethod[m]][name]["seconds"] = f.seconds;
+      per_method[kMethod[m]][name]["landmark_error_mm"] = predicted.to_json_value();
+      per_method[kMethod[m]][name]["fitted_landmark_error_mm"] = fitted.to_json_value();
     }
   }
   for (int m : {kOurs, kSscape}) {
@@ -335,8 +370,10 @@ EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
       " frames each), tracked by both methods with landmarks given on frame 1 only; per frame "
       "the mean distance of each result vertex to its ground-truth vertex and the share of "
       "result vertices inside the scan (signed distance ≤ inside_tolerance_m), per body part "
-      "the share outside over all frames; measurement errors (estimate − truth) of the one "
-      "shape estimate per sequence";
+      "the share outside over all frames; the distance to the true landmarks of step 1's "
+      "landmarks and of the fitted body's (frames 2..N; per frame the mean over the 14, and "
+      "the worst single one); measurement errors "
+      "(estimate − truth) of the one shape estimate per sequence";
   c.metrics["headline"] = {{"ours_truth_error_mm", sample_stats(truth_all[0]).mean},
                            {"sscape_truth_error_mm", sample_stats(truth_all[1]).mean},
                            {"ours_inside_percent", sample_stats(inside_all[0]).mean},

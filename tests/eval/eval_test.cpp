@@ -198,6 +198,14 @@ TEST(Eval, E4QuickDressedMotion) {
       EXPECT_GE(inside, 0);
       EXPECT_LE(inside, 100);
       EXPECT_TRUE(j.contains("measurement_error_mm")) << method << motion;
+      // Landmarks are given on frame 1 only: the others are tracked and compared.
+      for (const char* which : {"landmark_error_mm", "fitted_landmark_error_mm"}) {
+        const json& l = j[which];
+        EXPECT_EQ(l["per_frame_mean"]["count"], default_sizes(Experiment::kE4, true).frames - 1)
+            << method << motion << which;
+        EXPECT_GE(l["worst"].get<double>(), l["per_frame_mean"]["mean"].get<double>())
+            << method << motion << which;
+      }
       // Per part, the share outside the scan; over all parts it is what "inside" leaves.
       ASSERT_EQ(j["outside_percent_by_part"].size(), size_t(kNumBodyParts)) << method << motion;
       double outside_max = 0, outside_min = 100;
