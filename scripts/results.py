@@ -333,13 +333,22 @@ class Ctx:
             if c.get("status") not in ("0", 0):
                 t += ", **exit status %s**" % c.get("status")
             timing.append(t)
-        text = ("Measured %s%s by `scripts/results.sh%s --only %s`; commit %s; machine: %s%s; "
-                "load average %s at the start; `OMP_WAIT_POLICY=%s`." % (
+        # The document's own machine (its opening paragraph) is named, not described again.
+        usual = (m.get("nproc") == 2 and m.get("build_type") == "Release" and
+                 m.get("omp_wait_policy") == "passive" and
+                 "Debian GNU/Linux 12" in (m.get("os") or "") and
+                 (m.get("compiler") or "").split()[-1:] == ["12.2.0"])
+        if usual:
+            where = "the machine above (%s)" % m.get("cpu", "?")
+        else:
+            where = "machine: %s%s; `OMP_WAIT_POLICY=%s`" % (
+                mach, (" (" + ", ".join(extra) + ")") if extra else "",
+                m.get("omp_wait_policy") or "unset")
+        text = ("Measured %s%s by `scripts/results.sh%s --only %s`; commit %s; %s; load average %s "
+                "at the start." % (
                     date, " (**quick form**)" if r.get("quick") else "",
-                    " --quick" if r.get("quick") else "", self.name, commit, mach,
-                    (" (" + ", ".join(extra) + ")") if extra else "",
-                    f1(load, 2) if load is not None else "?",
-                    m.get("omp_wait_policy") or "unset"))
+                    " --quick" if r.get("quick") else "", self.name, commit, where,
+                    f1(load, 2) if load is not None else "?"))
         if timing:
             text += (" Time: " if len(timing) == 1 else " Times, command by command: ") + \
                 "; ".join(timing) + "."
@@ -445,8 +454,8 @@ def render_e2(ctx):
                          f1(pm[k][mode]["measurement_error_mm"][q]["sd"]))
             for k, mode in cols])
     out = [eval_intro(ctx, m), table(header, rows), "",
-           "(errors = estimate − truth of the standard-posture body; joint: all postures of a "
-           "subject fitted together.)", ""]
+           "(errors = estimate − truth of the standard-posture body; joint: a subject's "
+           "postures together.)", ""]
     curve = m.get("postures_curve_subject0", [])
     if curve:
         crow = []
@@ -534,7 +543,7 @@ def render_coarse(ctx):
     m3 = runs["e3"][0]
     target = m3["options"]["sizes"].get("scan_vertices")
     rows = []
-    for e, conds in (("e3", ("clean", "gaussian", "outliers", "holes")),
+    for e, conds in (("e3", ("clean", "holes")),
                      ("e4", [s["sequence"] for s in runs["e4"][0].get("subjects", [])])):
         coarse, fused = runs[e]
         for c in conds:
@@ -599,11 +608,9 @@ def render_e4(ctx):
     # Where the body leaves the clothes: per body part, the share of result vertices outside.
     parts = [q for q in BODY_PARTS
              if q in pm["ours"].get(motions[-1], {}).get("outside_percent_by_part", {})]
-    prow = []
-    for k, name in METHODS:
-        for mo in motions:
-            o = pm[k].get(mo, {}).get("outside_percent_by_part", {})
-            prow.append(["%s, %s" % (name, E4_TITLE.get(mo, mo))] + [f1(o.get(p_)) for p_ in parts])
+    prow = [[E4_TITLE.get(mo, mo)] +
+            [" / ".join(f1(pm[k].get(mo, {}).get("outside_percent_by_part", {}).get(q))
+                        for k, _ in METHODS) for q in parts] for mo in motions]
     secs = []
     for k, name in METHODS:
         t = [pm[k][mo].get("seconds") for mo in motions if pm[k].get(mo, {}).get("seconds")]
@@ -614,7 +621,7 @@ def render_e4(ctx):
            "(\"inside\": share of result vertices at most %s mm outside the scan; landmarks: "
            "distance to the true ones of step 1's and of the fitted body's landmarks on frames "
            "2–%s, the mean over frames and landmarks and the worst single one, mm. Fitting time per sequence: %s.) Where the body leaves the clothes, %% of each part's vertices more "
-           "than %s mm outside the scan over all frames:" % (
+           "than %s mm outside the scan over all frames, ours / S-SCAPE:" % (
                tol, m["options"]["sizes"].get("frames"), ", ".join(secs), tol), "",
            table(["%"] + [q.replace("_", " ") for q in parts], prow), ""]
     q = "_quick" if m["options"].get("quick") else ""
@@ -653,7 +660,8 @@ def render_budget(ctx):
         shown = [p for p in ("bare", "dressed") if p in rows] or list(rows)
         for pop in shown:
             r = rows[pop]
-            names = [n for n in (m.get("row_names") or list(r)) if n in r]
+            # The truth row is zero by construction (the protocol's check, not a result).
+            names = [n for n in (m.get("row_names") or list(r)) if n in r and n != "truth"]
             trs = []
             for n in names:
                 d = r[n]
