@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <iterator>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -237,7 +238,7 @@ constexpr E4Sequence kE4Sequences[] = {{"walk", Motion::kWalk, false},
                                        {"kick", Motion::kKick, false},
                                        {"dance", Motion::kDance, false},
                                        {"dress", Motion::kDance, true}};
-constexpr int kNumE4 = 4;
+constexpr int kNumE4 = int(std::size(kE4Sequences));
 
 EvalResult run_e4(const BodyFactory& factory, const EvalOptions& options) {
   Context c(Experiment::kE4, factory, options);
