@@ -562,9 +562,8 @@ def render_coarse(ctx):
             r.append(e4_measurement_errors(coarse["per_method"], "ours", c) if e == "e4" else "")
             rows.append(r)
     out = [ctx.provenance(),
-           wrap("The E3 and E4 protocols with every scan decimated to at most %s vertices "
-                "(`--decimate`, quadric edge collapse after fusion, before the noise), beside "
-                "the fused scans of the E3 and E4 sections." % target), "",
+           wrap("E3 and E4, every scan decimated to at most %s vertices (`--decimate`), beside "
+                "the fused scans." % target), "",
            table(["", "k vertices per scan, fused → decimated",
                   "ours: truth error (mm), fused → decimated", "S-SCAPE",
                   "ours: fitted landmarks", "ours decimated: height / chest / waist / hip (mm)"],
@@ -687,8 +686,8 @@ def render_budget(ctx):
             trs = [[q.replace("_", " ")] + ["%s / %s" % (f1(part(p, "pipeline", q)),
                                                          f1(part(p, "sscape pipeline", q)))
                                             for p in shown] for q in parts]
-            out += ["Vertex error per body part (the distance of each result vertex to its "
-                    "true vertex, mean, mm; pipeline rows, ours / S-SCAPE):", "",
+            out += ["Vertex error per body part (to the true vertex, mean, mm; pipeline rows, "
+                    "ours / S-SCAPE):", "",
                     table(["part"] + shown, trs), ""]
     else:
         flat = []

@@ -151,6 +151,7 @@ RestrictionOptions FitOptions::default_restriction() {
 FitOptions FitOptions::paper() {
   FitOptions o;
   o.prediction.use_paper_potentials();
+  o.prediction.max_frame_vertices = 0;
   o.label_centre = LabelSetCentre::kPreviousPrediction;
   o.posture.clothing_distance = 0;
   o.posture.landmark_weight = 0;

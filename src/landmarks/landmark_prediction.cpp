@@ -14,6 +14,7 @@
 #include "bodyshape/geodesic/canonical_form.h"
 #include "bodyshape/geodesic/disk_area.h"
 #include "bodyshape/geodesic/fast_marching.h"
+#include "bodyshape/mesh/simplify.h"
 #include "bodyshape/mesh/subdivision.h"
 #include "bodyshape/mesh/topology.h"
 
@@ -34,6 +35,9 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
   if (!previous.allFinite())
     throw InvalidInput("landmark prediction: non-finite previous landmarks");
   if (o.labels < 1) throw InvalidInput("landmark prediction: need at least one label per landmark");
+  if (o.max_frame_vertices != 0 && o.max_frame_vertices < 100)
+    throw InvalidInput("landmark prediction: max_frame_vertices must be 0 or at least 100, not " +
+                       std::to_string(o.max_frame_vertices));
   if (!(o.motion_sigma >= 0) || !(o.node_weight >= 0) || !(o.edge_weight >= 0))
     throw InvalidInput(
         "landmark prediction: the motion prior's sigma and the potentials' weights must be >= 0");
@@ -46,8 +50,16 @@ LandmarkPredictionResult predict_landmarks(const LandmarkModel& model, const Mes
   for (Eigen::Index f = 0; f < frame.F.rows(); ++f) {
     if (comp(frame.F(f, 0)) == comp(seed_vertex)) keep.push_back(static_cast<int>(f));
   }
-  std::vector<int> old_index;
-  const Mesh m = submesh(frame, keep, &old_index);
+  std::vector<int> old_index;  // per vertex of m, its index in `frame`
+  Mesh m = submesh(frame, keep, &old_index);
+  if (o.max_frame_vertices > 0 && m.V.rows() > o.max_frame_vertices) {
+    const SimplifyResult d = simplify(m, o.max_frame_vertices);
+    std::vector<int> in_frame(static_cast<size_t>(d.source_vertex.size()));
+    for (Eigen::Index i = 0; i < d.source_vertex.size(); ++i)
+      in_frame[size_t(i)] = old_index[size_t(d.source_vertex(i))];
+    m = d.mesh;
+    old_index.swap(in_frame);
+  }
   LandmarkPredictionResult r;
   using Clock = std::chrono::steady_clock;
   auto t_stage = Clock::now();

@@ -1,5 +1,6 @@
 #include "bodyshape/landmarks/landmark_model.h"
 #include "bodyshape/landmarks/landmark_prediction.h"
+#include "bodyshape/mesh/simplify.h"
 #include "bodyshape/mesh/subdivision.h"
 #include "bodyshape/synth/scan_set.h"
 
@@ -215,6 +216,34 @@ TEST(LandmarkPrediction, MotionPriorAloneSnapsToTheNearestVertex) {
         << kLandmarkNames[size_t(k)];
   EXPECT_EQ(r.descriptor_seconds, 0);  // no descriptors computed
   po.motion_sigma = -1;
+  EXPECT_THROW(predict_landmarks(c.model, c.mesh, c.previous, po), InvalidInput);
+}
+
+TEST(LandmarkPrediction, ALargeFrameIsDecimatedAndTheLandmarksStayItsVertices) {
+  // A frame over max_frame_vertices is predicted on its decimation (mesh/simplify.h): with the
+  // motion prior alone every landmark goes to the decimated frame's vertex nearest to its
+  // centre (brute force), reported as the vertex of the frame it is.
+  LandmarkPredictionOptions po = prediction_options(0, 0, 0.05, 20);
+  po.max_frame_vertices = 200;
+  SphereCase c = sphere_case(po);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0, 0.01);
+  for (int k = 0; k < kNumLandmarks; ++k)
+    c.previous.row(k) += Eigen::RowVector3d(n(rng), n(rng), n(rng));
+  const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
+  const SimplifyResult d = simplify(c.mesh, po.max_frame_vertices);
+  ASSERT_LE(d.mesh.V.rows(), 200);
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    const int nearest = nearest_vertices(d.mesh, c.previous.row(k), 1)[0];
+    EXPECT_EQ(r.vertex[size_t(k)], d.source_vertex(nearest)) << kLandmarkNames[size_t(k)];
+    EXPECT_EQ(r.landmarks.row(k), c.mesh.V.row(r.vertex[size_t(k)])) << kLandmarkNames[size_t(k)];
+  }
+  // Under the limit the frame is used as it is.
+  po.max_frame_vertices = int(c.mesh.V.rows());
+  const LandmarkPredictionResult whole = predict_landmarks(c.model, c.mesh, c.previous, po);
+  for (int k = 0; k < kNumLandmarks; ++k)
+    EXPECT_EQ(whole.vertex[size_t(k)], nearest_vertices(c.mesh, c.previous.row(k), 1)[0]);
+  po.max_frame_vertices = 50;
   EXPECT_THROW(predict_landmarks(c.model, c.mesh, c.previous, po), InvalidInput);
 }
 

@@ -20,6 +20,12 @@ struct LandmarkPredictionOptions {
   /// Frames whose mean edge is longer (metres) are Loop-subdivided for the node descriptors, as
   /// the training meshes are (LandmarkModelOptions::descriptor_max_edge; 0 = never).
   double descriptor_max_edge = 0.006;
+  /// Frames with more vertices are decimated to this many (mesh/simplify.h) for the prediction;
+  /// the landmarks are still vertices of the frame. The label sets and the canonical form need
+  /// the body's shape, not the scan's detail: on `bench fit`'s 85 k-vertex squat, 10 000 took
+  /// step 1 from 0.83 to 0.34 s per frame with its error 16.9 → 17.6 mm and the body's unchanged
+  /// (docs/RESULTS.md, "Step 1"). 0 = the frame as it is (the paper); otherwise at least 100.
+  int max_frame_vertices = 10000;
   /// The weights of the three log potentials of a labelling (the paper's §5.1 has the first
   /// two, each with weight 1, and no prior: node_weight = edge_weight = 1, motion_sigma = 0):
   ///   node_weight · Σ_k log N(d(v_k); node_k) + edge_weight · Σ_e log N(f_e; edge_e)
