@@ -201,15 +201,22 @@ TEST(LandmarkPrediction, MaxProductIsTheExactJointMaximum) {
         << kLandmarkNames[size_t(k)];
 }
 
+// The sphere case with the points the landmarks are predicted from moved off the surface by 1 cm
+// Gaussian noise.
+SphereCase moved_sphere_case(const LandmarkPredictionOptions& po, std::uint64_t seed) {
+  SphereCase c = sphere_case(po);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0, 0.01);
+  for (int k = 0; k < kNumLandmarks; ++k)
+    c.previous.row(k) += Eigen::RowVector3d(n(rng), n(rng), n(rng));
+  return c;
+}
+
 TEST(LandmarkPrediction, MotionPriorAloneSnapsToTheNearestVertex) {
   // With both potentials weighted 0, only the motion prior is left: every landmark goes to the
   // vertex nearest to the point it is predicted from (brute force), whatever the sigma.
   LandmarkPredictionOptions po = prediction_options(0, 0, 0.05, 50);
-  SphereCase c = sphere_case(po);
-  std::mt19937_64 rng(9);
-  std::normal_distribution<double> n(0, 0.01);
-  for (int k = 0; k < kNumLandmarks; ++k)
-    c.previous.row(k) += Eigen::RowVector3d(n(rng), n(rng), n(rng));
+  const SphereCase c = moved_sphere_case(po, 9);
   const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
   for (int k = 0; k < kNumLandmarks; ++k)
     EXPECT_EQ(r.vertex[size_t(k)], nearest_vertices(c.mesh, c.previous.row(k), 1)[0])
@@ -225,11 +232,7 @@ TEST(LandmarkPrediction, ALargeFrameIsDecimatedAndTheLandmarksStayItsVertices) {
   // centre (brute force), reported as the vertex of the frame it is.
   LandmarkPredictionOptions po = prediction_options(0, 0, 0.05, 20);
   po.max_frame_vertices = 200;
-  SphereCase c = sphere_case(po);
-  std::mt19937_64 rng(11);
-  std::normal_distribution<double> n(0, 0.01);
-  for (int k = 0; k < kNumLandmarks; ++k)
-    c.previous.row(k) += Eigen::RowVector3d(n(rng), n(rng), n(rng));
+  const SphereCase c = moved_sphere_case(po, 11);
   const LandmarkPredictionResult r = predict_landmarks(c.model, c.mesh, c.previous, po);
   const SimplifyResult d = simplify(c.mesh, po.max_frame_vertices);
   ASSERT_LE(d.mesh.V.rows(), 200);
