@@ -60,6 +60,9 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 # CSV tables of `bodyshape report`: Debian's libcsv-dev ships neither a CMake nor a pkg-config file.
 find_path(LIBCSV_INCLUDE_DIR csv.h REQUIRED)
 find_library(LIBCSV_LIBRARY csv REQUIRED)
+# Supernodal sparse Cholesky (fit/scan_term.cpp): Debian's SuiteSparse 5 ships no CMake file.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES LBFGSpp REQUIRED)
 cmake_path(GET LBFGSPP_INCLUDE_DIR PARENT_PATH LBFGSPP_ROOT)
 
@@ -75,11 +78,12 @@ configure_file(${PROJECT_SOURCE_DIR}/src/landmarks/embedded_data.cpp.in
 add_library(bodyshape STATIC ${BODYSHAPE_SOURCES} ${PROJECT_BINARY_DIR}/generated/embedded_data.cpp)
 target_include_directories(bodyshape PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(bodyshape SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
 # No installed header includes LBFGS++, so the installed package does not carry its folder.
 target_include_directories(bodyshape SYSTEM PUBLIC $<BUILD_INTERFACE:${LBFGSPP_ROOT}>)
 target_link_libraries(bodyshape PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   Threads::Threads nanoflann::nanoflann PRIVATE CURL::libcurl OpenSSL::Crypto embree
-  OpenVDB::openvdb meshoptimizer::meshoptimizer PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY})
+  OpenVDB::openvdb meshoptimizer::meshoptimizer PkgConfig::STB PkgConfig::LIBZIP ${LIBCSV_LIBRARY} ${CHOLMOD_LIBRARY})
 target_compile_options(bodyshape PRIVATE ${BODYSHAPE_WARNINGS})
 # The source folder is where the library looks for data/ and ../shared/makehuman; programs
 # built against the installed package have no use for it.

@@ -8,6 +8,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnanoflann-dev liblbfgspp-dev libembree-dev libopenvdb-dev libtbb-dev libmeshoptimizer-dev
+  libsuitesparse-dev  # CHOLMOD: the sparse Cholesky of step 4's scan term
   libboost-iostreams-dev  # OpenVDB 10 headers include Boost; Debian's libopenvdb-dev omits the dependency
   libboost-dev  # Boost.Math (header only): the χ² quantile of the shape bound
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev

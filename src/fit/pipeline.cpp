@@ -160,6 +160,7 @@ FitOptions FitOptions::paper() {
   o.posture.hip_bone_prior = 0;
   o.shape.local_neighbourhoods = false;
   o.shape.max_icp_iterations_per_stage = 10;
+  o.shape.rotations = true;
   o.restriction.reconstruction.anchor_weight = 0;
   o.scale_source = ScaleSource::kShapeSpace;
   o.scan_smoothing_iterations = 0;
@@ -370,6 +371,11 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
   if (scans.size() != frames.size())
     throw InvalidInput("restrict: " + std::to_string(frames.size()) + " frames but " +
                        std::to_string(scans.size()) + " scans");
+  return restrict(frames, [&](size_t i) { return scans[i]; });
+}
+
+ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
+                               const std::function<Mesh(size_t)>& scan_of) const {
   const auto t0 = Clock::now();
   ShapeEstimate est;
   std::vector<Vertices> fitted;
@@ -451,7 +457,7 @@ ShapeEstimate Fitter::restrict(std::vector<FrameFit>& frames,
         const Eigen::RowVector3d c = f.body.colwise().mean();
         f.body = ((f.body.rowwise() - c) * (frame_target[k] / r.scale)).rowwise() + c;
       }
-      const Mesh& scan = scans[static_cast<size_t>(est.frames[k])];
+      const Mesh scan = scan_of(static_cast<size_t>(est.frames[k]));
       const ScanIndex index(scan);
       distance_to_scan(f.body, index, f.space_mean_distance, f.space_p95_distance);
       if (options_.scan_term.weight > 0) {
@@ -542,12 +548,10 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
     return l.allFinite() ? motion_to_template(fitter.model().rigged, l) : RigidMotion{};
   };
   std::vector<RigidMotion> motion(static_cast<size_t>(n), to_template(given.front()));
-  std::vector<Mesh> moved_scans;
-  moved_scans.reserve(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    if (postures && i > 0) motion[size_t(i)] = to_template(given[size_t(i)]);
-    moved_scans.push_back(on_frame_grid(motion[size_t(i)].apply(scans[size_t(i)])));
-  }
+  for (int i = 1; postures && i < n; ++i) motion[size_t(i)] = to_template(given[size_t(i)]);
+  // Each scan is moved when a step needs it, not held moved for the whole run: on a long
+  // sequence of fine scans the copies were most of the memory.
+  const auto moved_scan = [&](size_t i) { return on_frame_grid(motion[i].apply(scans[i])); };
   const auto back = [&](const FrameFit& f, size_t i) {
     return moved(f, motion[i].inverse(), skeleton);
   };
@@ -572,7 +576,7 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
         f->failure = "no landmarks: every earlier frame failed, nothing to track from";
       } else {
         f = frame_on_grid(
-            fitter.fit_frame(moved_scans[static_cast<size_t>(i)], i, lm, previous, before));
+            fitter.fit_frame(moved_scan(static_cast<size_t>(i)), i, lm, previous, before));
       }
     }
     run.frames.push_back(std::move(*f));
@@ -583,7 +587,7 @@ FitRun fit_scans(const Fitter& fitter, const std::vector<Mesh>& scans,
     run.failed += run.frames.back().ok ? 0 : 1;
     if (callbacks.finished) callbacks.finished(back(run.frames.back(), size_t(i)), resumed);
   }
-  run.shape = fitter.restrict(run.frames, moved_scans);
+  run.shape = fitter.restrict(run.frames, moved_scan);
   for (size_t i = 0; i < run.frames.size(); ++i) run.frames[i] = back(run.frames[i], i);
   return run;
 }

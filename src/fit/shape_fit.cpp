@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -126,47 +127,59 @@ using fit_detail::VerticesAdaptor;
 using Tree = fit_detail::VertexTree;
 
 // ---------------------------------------------------------------------------------------------
-// Solvers for one ICP step (fixed correspondences). Both return the number of iterations and
-// leave x at the best point found.
+// The solver of one ICP step (fixed correspondences, minimise_shape_energy).
 
-struct InnerResult {
-  int iterations = 0;
-  bool failed = false;
-};
-
-// The paper's quasi-Newton method (§6: L-BFGS-B; no bounds are needed, so LBFGS++'s L-BFGS).
-// The clothing term is piecewise linear: a line search can fail at its kink, in which case the
-// solve restarts once from the best point (steepest descent) and otherwise ends there.
-InnerResult solve_lbfgs(const Vertices& V, const ShapeNeighbourhoods& D,
-                        const ShapeCorrespondences& c, const ShapeWeights& w, Eigen::VectorXd& x,
-                        int max_iterations, double tolerance) {
-  InnerResult res;
-  // Diagonal (Jacobi) change of variables y = s ⊙ x with s² ≈ the diagonal of the Hessian: the
-  // smoothness stiffness 4 ω_s Σ_k w_jk varies with the local mesh density (d is one global
-  // length, so a dense region has many more neighbours), which leaves plain L-BFGS badly
-  // conditioned. Same energy, same minimiser; only the metric of the quasi-Newton steps changes.
+// E_shape with every angle α_j = 0 (so A_j v_j = v_j + t_j) as a function of the translations t
+// (3 #V) alone, and its gradient; the rotations' smoothness terms, constant then, are left out.
+// Equal to shape_energy at x = (t, the start rotations), where they are 0.
+double translation_energy(const Vertices& V, const ShapeNeighbourhoods& D,
+                          const ShapeCorrespondences& c, const ShapeWeights& w,
+                          const Eigen::VectorXd& t, Eigen::VectorXd& gradient) {
   const Eigen::Index n = V.rows();
-  Eigen::VectorXd sc(x.size());
+  gradient.resize(3 * n);
+  double e_fid = 0, e_smooth = 0;
+#pragma omp parallel for schedule(static) reduction(+ : e_fid, e_smooth)
   for (Eigen::Index j = 0; j < n; ++j) {
     const size_t js = static_cast<size_t>(j);
-    double wsum = 0;
-    for (int q = D.offset[js]; q < D.offset[js + 1]; ++q) wsum += D.weight[size_t(q)];
-    const double smooth = 4 * w.smooth * wsum;
-    const double data = c.active[js] ? 2 * w.data : 0;
-    sc.segment<3>(K * j).setConstant(std::sqrt(smooth + data + 1e-12));
-    sc.segment<4>(K * j + 3).setConstant(std::sqrt(smooth + 1e-12));
+    const Vec3 tj = t.segment<3>(3 * j);
+    const Fidelity f = fidelity(V.row(j).transpose() + tj, c, j, w);
+    e_fid += f.data + f.clothing;
+    Vec3 gt = Vec3::Zero();
+    double es = 0;
+    for (int q = D.offset[js]; q < D.offset[js + 1]; ++q) {
+      const Vec3 dt = tj - t.segment<3>(3 * D.index[size_t(q)]);
+      const double wk = D.weight[size_t(q)];
+      es += wk * dt.squaredNorm();
+      gt += wk * dt;
+    }
+    e_smooth += w.smooth * es;
+    gradient.segment<3>(3 * j) = f.grad_p + 4 * w.smooth * gt;
   }
-  x = x.cwiseProduct(sc);  // x now holds y until the end
+  return e_fid + e_smooth;
+}
+
+// L-BFGS on `energy` (value and gradient at a point) from y, in the diagonal (Jacobi) change of
+// variables y' = sc ⊙ y, with sc² ≈ the diagonal of the Hessian: the smoothness stiffness 4 ω_s
+// Σ_k w_jk varies with the local mesh density, which leaves plain L-BFGS badly conditioned. Same
+// energy, same minimiser; only the metric of the quasi-Newton steps changes. The clothing term
+// is piecewise linear: a line search can fail at its kink, in which case the solve restarts from
+// the best point (steepest descent), at most three times. y ends at the best point found.
+int minimise_lbfgs(const std::function<double(const Eigen::VectorXd&, Eigen::VectorXd&)>& energy,
+                   const Eigen::VectorXd& sc, Eigen::VectorXd& y, int max_iterations,
+                   double tolerance) {
+  int iterations = 0;
+  Eigen::VectorXd x = y.cwiseProduct(sc);
   double best = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_x = x;
   Eigen::VectorXd xs(x.size());
   // LBFGS++'s energy test |f_prev − f| ≤ δ max(|f|, 1) is absolute below 1, and E_shape in m²
   // is far below 1: the objective is divided by the start energy, so δ is relative to it.
-  const double e0 = shape_energy(V, D, c, w, x.cwiseQuotient(sc)).total();
+  Eigen::VectorXd g0;
+  const double e0 = energy(y, g0);
   const double scale = e0 > 0 ? 1 / e0 : 1;
   auto f = [&](const Eigen::VectorXd& xv, Eigen::VectorXd& grad) {
     xs = xv.cwiseQuotient(sc);
-    const double e = scale * shape_energy(V, D, c, w, xs, &grad).total();
+    const double e = scale * energy(xs, grad);
     grad = grad.cwiseQuotient(sc) * scale;
     if (e < best) {
       best = e;
@@ -175,7 +188,7 @@ InnerResult solve_lbfgs(const Vertices& V, const ShapeNeighbourhoods& D,
     return e;
   };
   LBFGSpp::LBFGSParam<double> param;
-  // History 5, not 10: LBFGS++'s two-loop recursion is serial vector work over all 7 #V
+  // History 5, not 10: LBFGS++'s two-loop recursion is serial vector work over all
   // parameters, a third of an iteration at 10 (perf, full resolution); with the short solves
   // of an ICP step (max_solver_iterations) 5 pairs lose nothing (docs/RESULTS.md, "Design
   // decisions").
@@ -190,21 +203,21 @@ InnerResult solve_lbfgs(const Vertices& V, const ShapeNeighbourhoods& D,
   // Nocedal–Wright search).
   LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
   int failures = 0;
-  while (res.iterations < max_iterations) {
-    param.max_iterations = max_iterations - res.iterations;
+  while (iterations < max_iterations) {
+    param.max_iterations = max_iterations - iterations;
     const double before = best;
     double fx = 0;
     try {
-      res.iterations += solver.minimize(f, x, fx);
+      iterations += solver.minimize(f, x, fx);
       break;
     } catch (const std::exception&) {
-      res.iterations += 1;
+      iterations += 1;
       x = best_x;
       if (!(best < before) || ++failures > 3) break;
     }
   }
-  x = best_x.cwiseQuotient(sc);
-  return res;
+  y = best_x.cwiseQuotient(sc);
+  return iterations;
 }
 
 void validate(const Vertices& V, const Faces& F, const ShapeFitOptions& o) {
@@ -243,6 +256,44 @@ std::string ShapeFitResult::summary() const {
     << " -> " << final_energy << ", omega_smooth " << final_smooth_weight << ", distance mean "
     << mean_distance * 1000 << " mm p95 " << p95_distance * 1000 << " mm, " << seconds << " s";
   return s.str();
+}
+
+int minimise_shape_energy(const Vertices& V, const ShapeNeighbourhoods& D,
+                          const ShapeCorrespondences& c, const ShapeWeights& w, Eigen::VectorXd& x,
+                          bool rotations, int max_iterations, double tolerance) {
+  const Eigen::Index n = V.rows();
+  if (x.size() != K * n || c.target.rows() != n ||
+      static_cast<Eigen::Index>(D.offset.size()) != n + 1)
+    throw InvalidInput("minimise_shape_energy: sizes of template, parameters and pairs differ");
+  for (Eigen::Index j = 0; !rotations && j < n; ++j)
+    if (x[K * j + 6] != 0)
+      throw InvalidInput("minimise_shape_energy: translations alone need every angle at 0");
+  const int P = rotations ? K : 3;  // parameters per vertex in the solve
+  Eigen::VectorXd sc(P * n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const size_t js = static_cast<size_t>(j);
+    double wsum = 0;
+    for (int q = D.offset[js]; q < D.offset[js + 1]; ++q) wsum += D.weight[size_t(q)];
+    const double smooth = 4 * w.smooth * wsum;
+    const double data = c.active[js] ? 2 * w.data : 0;
+    sc.segment<3>(P * j).setConstant(std::sqrt(smooth + data + 1e-12));
+    if (rotations) sc.segment<4>(P * j + 3).setConstant(std::sqrt(smooth + 1e-12));
+  }
+  if (rotations) {
+    return minimise_lbfgs(
+        [&](const Eigen::VectorXd& y, Eigen::VectorXd& g) {
+          return shape_energy(V, D, c, w, y, &g).total();
+        },
+        sc, x, max_iterations, tolerance);
+  }
+  Eigen::VectorXd t(3 * n);
+  for (Eigen::Index j = 0; j < n; ++j) t.segment<3>(3 * j) = x.segment<3>(K * j);
+  const int iterations =
+      minimise_lbfgs([&](const Eigen::VectorXd& y,
+                         Eigen::VectorXd& g) { return translation_energy(V, D, c, w, y, g); },
+                     sc, t, max_iterations, tolerance);
+  for (Eigen::Index j = 0; j < n; ++j) x.segment<3>(K * j) = t.segment<3>(3 * j);
+  return iterations;
 }
 
 ShapeNeighbourhoods shape_neighbourhoods(const Vertices& V, double radius) {
@@ -454,11 +505,12 @@ ShapeFitResult fit_shape(const Vertices& posed_template, const Faces& F, const S
       const double before = shape_energy(V, D, c, w, x).total();
       if (icp == 0) st.start_energy = before;
       if (stage == 0 && icp == 0) result.initial_energy = before;
-      const InnerResult inner = solve_lbfgs(V, D, c, w, x, options.max_solver_iterations, tol);
+      const int iterations = minimise_shape_energy(V, D, c, w, x, options.rotations,
+                                                   options.max_solver_iterations, tol);
       normalise_axes(x);
       const double after = shape_energy(V, D, c, w, x).total();
       ++st.icp_iterations;
-      st.solver_iterations += inner.iterations;
+      st.solver_iterations += iterations;
       st.end_energy = after;
       if (!std::isfinite(after)) {
         failed = true;

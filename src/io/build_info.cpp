@@ -1,5 +1,6 @@
 #include "bodyshape/io/build_info.h"
 
+#include <cholmod.h>
 #include <csv.h>
 #include <curl/curl.h>
 #include <embree3/rtcore_config.h>
@@ -45,6 +46,8 @@ std::vector<LibraryVersion> library_versions() {
        dotted(MESHOPTIMIZER_VERSION / 1000, MESHOPTIMIZER_VERSION / 10 % 100,
               MESHOPTIMIZER_VERSION % 10),
        "decimation of scans"},
+      {"CHOLMOD", dotted(CHOLMOD_MAIN_VERSION, CHOLMOD_SUB_VERSION, CHOLMOD_SUBSUB_VERSION),
+       "supernodal sparse Cholesky (SuiteSparse)"},
       {"libcurl", curl && curl->version ? curl->version : LIBCURL_VERSION, "asset download"},
       {"OpenSSL", OpenSSL_version(OPENSSL_VERSION_STRING), "SHA-256 of the assets"},
       {"libzip", zip_libzip_version(), "model files (.npz)"},

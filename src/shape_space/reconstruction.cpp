@@ -5,6 +5,8 @@
 #include <Eigen/SparseCholesky>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -334,13 +336,32 @@ RestrictionResult restrict_to_shape_space(
       throw InvalidInput("restrict_to_shape_space: a posture offset is not #V finite rows");
   }
   RestrictionResult res;
-  for (size_t i = 0; i < frames.size(); ++i) {
+  const size_t m = frames.size();
+  // The frames are independent: with several, each runs on one core (the loops inside then run
+  // serially), which uses the cores better than splitting each frame's loops; errors are
+  // rethrown after the loop.
+  std::vector<std::exception_ptr> errors(m);
+  const auto each_frame = [&](const std::function<void(size_t)>& work) {
+#pragma omp parallel for schedule(dynamic, 1) if (m > 1)
+    for (size_t i = 0; i < m; ++i) {
+      try {
+        work(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr& e : errors)
+      if (e) std::rethrow_exception(e);
+  };
+  res.frame_scales.resize(m);
+  res.projections.resize(m);
+  each_frame([&](size_t i) {
     const Vertices& T = frames[i];
-    res.frame_scales.push_back(average_geodesic_distance(T, topo.faces()));
+    res.frame_scales[i] = average_geodesic_distance(T, topo.faces());
     Vertices omega = laplace_coordinates(T, topo);
     if (!delta.empty()) omega -= delta[i];
-    res.projections.push_back(space.project(feature_vector(omega, res.frame_scales.back())));
-  }
+    res.projections[i] = space.project(feature_vector(omega, res.frame_scales[i]));
+  });
   res.mean = mean_of_projections(res.projections, options.confidence);
   res.z = bound_to_ellipsoid(res.mean, space.variances, options.bound_for(space.num_components()),
                              &res.bounded);
@@ -349,10 +370,11 @@ RestrictionResult restrict_to_shape_space(
   ReconstructionOptions ro = options.reconstruction;
   ro.target_scale = res.scale;
   ro.average_geodesic_distance = average_geodesic_distance;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    res.frames.push_back(reconstruct_from_coordinates(
-        frames[i], topo, delta.empty() ? omega : Vertices(omega + delta[i]), ro));
-  }
+  res.frames.resize(m);
+  each_frame([&](size_t i) {
+    res.frames[i] = reconstruct_from_coordinates(
+        frames[i], topo, delta.empty() ? omega : Vertices(omega + delta[i]), ro);
+  });
   return res;
 }
 

@@ -183,6 +183,55 @@ TEST(ShapeFit, SphereTemplateFitsALargerConcentricSphere) {
   for (const ShapeFitStage& st : r.stages) EXPECT_LE(st.end_energy, st.start_energy);
 }
 
+// One ICP step's solve over the translations alone (the default) against the paper's solve over
+// translations and rotations, the reference, on the same fixed pairs from the start: the same
+// energy and the same body. The rotations barely move in the reference (their smoothness weighs
+// radians against metres), which is why the translations alone lose nothing.
+void expect_translations_match_full_solve(const Vertices& V, const Faces& F, const ScanIndex& scan,
+                                          int iterations, double energy_tolerance,
+                                          double vertex_gap) {
+  // energy_tolerance: relative; vertex_gap: mean distance between the two bodies, metres.
+  const ShapeNeighbourhoods D = shape_neighbourhoods_local(V, F, 2);
+  const ShapeCorrespondences c = shape_correspondences(V, F, scan, 1.5707963267948966);
+  const ShapeWeights w{1, 1, 0.5};
+  const Eigen::VectorXd x0 = initial_shape_parameters(V.rows());
+  Eigen::VectorXd full = x0, fast = x0;
+  minimise_shape_energy(V, D, c, w, full, true, iterations, 1e-12);
+  minimise_shape_energy(V, D, c, w, fast, false, iterations, 1e-12);
+  const double e_full = shape_energy(V, D, c, w, full).total();
+  const double e_fast = shape_energy(V, D, c, w, fast).total();
+  EXPECT_LT(e_fast, shape_energy(V, D, c, w, x0).total() * 0.5);
+  EXPECT_LT(e_fast, e_full * (1 + energy_tolerance)) << e_full;
+  const Vertices Vfull = deformed_vertices(V, full), Vfast = deformed_vertices(V, fast);
+  EXPECT_LT((Vfast - Vfull).rowwise().norm().mean(), vertex_gap);
+  // The fast solve kept every rotation at its start.
+  for (Eigen::Index j = 0; j < V.rows(); ++j)
+    ASSERT_EQ(fast.segment<4>(K * j + 3), x0.segment<4>(K * j + 3)) << "vertex " << j;
+}
+
+TEST(ShapeFit, TranslationsAloneReachTheEnergyOfTheFullSolveOnAnEllipsoid) {
+  const Mesh templ = icosphere(0.5, 3);
+  Mesh scan_mesh = icosphere(0.5, 5);
+  scan_mesh.V = scan_mesh.V * Eigen::Vector3d(1.12, 1.0, 0.9).asDiagonal();
+  scan_mesh.N = vertex_normals(scan_mesh.V, scan_mesh.F);
+  expect_translations_match_full_solve(templ.V, templ.F, ScanIndex(scan_mesh), 3000, 1e-4, 5e-4);
+}
+
+TEST(ShapeFit, TranslationsAloneReachTheEnergyOfTheFullSolveOnABody) {
+  const RiggedTemplate& t = testing::makehuman_base_template();
+  // The scan: the template pregnant and 6 mm fuller along its normals.
+  Vertices all = Vertices::Zero(kMakeHumanVertexCount, 3);
+  all.topRows(t.V.rows()) = t.V;
+  read_target(testing::makehuman_dir() / "targets/stomach/stomach-pregnant-incr.target")
+      .accumulate(1.0, all);
+  Mesh scan_mesh;
+  scan_mesh.V = all.topRows(t.V.rows());
+  scan_mesh.V += 0.006 * vertex_normals(scan_mesh.V, t.F);
+  scan_mesh.F = t.F;
+  // Short solves (full resolution), as in the fit: 100 iterations each.
+  expect_translations_match_full_solve(t.V, t.F, ScanIndex(scan_mesh), 100, 5e-3, 1e-4);
+}
+
 TEST(ShapeFit, ScheduleStopsAsSpecified) {
   const SphereCase sc;
   // The default schedule: ω_smooth = 5, 2.5, ... halving; stop at the relative change < 0.001
@@ -393,6 +442,15 @@ TEST(ShapeFit, BadInputIsRejected) {
   o = {};
   o.smooth_weight_start = 0;
   EXPECT_THROW(fit_shape(m.V, m.F, scan, o), InvalidInput);
+  // A solve over the translations alone from rotated vertices would minimise the wrong energy.
+  const ShapeNeighbourhoods D = shape_neighbourhoods_local(m.V, m.F, 2);
+  const ShapeCorrespondences c = shape_correspondences(m.V, m.F, scan, 1.5);
+  Eigen::VectorXd x = initial_shape_parameters(m.V.rows());
+  x[6] = 0.1;
+  EXPECT_THROW(minimise_shape_energy(m.V, D, c, {}, x, false, 10, 1e-6), InvalidInput);
+  EXPECT_NO_THROW(minimise_shape_energy(m.V, D, c, {}, x, true, 10, 1e-6));
+  Eigen::VectorXd short_x = x.head(7);
+  EXPECT_THROW(minimise_shape_energy(m.V, D, c, {}, short_x, true, 10, 1e-6), InvalidInput);
 }
 
 }  // namespace

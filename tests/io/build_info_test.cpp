@@ -17,8 +17,8 @@ TEST(BuildInfo, EveryLibraryOfTheBuildIsListedWithItsVersion) {
   // The libraries CMakeLists.txt links the bodyshape library with (find_package and
   // pkg_check_modules), and the header-only ones it includes.
   for (const char* name :
-       {"Eigen", "nlohmann_json", "nanoflann", "Embree", "OpenVDB", "meshoptimizer", "libcurl",
-        "OpenSSL", "libzip", "libcsv", "Boost.Math", "OpenMP", "LBFGSpp", "stb"}) {
+       {"Eigen", "nlohmann_json", "nanoflann", "Embree", "OpenVDB", "meshoptimizer", "CHOLMOD",
+        "libcurl", "OpenSSL", "libzip", "libcsv", "Boost.Math", "OpenMP", "LBFGSpp", "stb"}) {
     bool found = false;
     for (const LibraryVersion& l : libs) {
       if (l.name != name) continue;

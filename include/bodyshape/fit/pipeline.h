@@ -150,7 +150,6 @@ struct StageSeconds {
   double total() const { return landmarks + posture + shape + restriction; }
 };
 
-/// One frame after steps 1–3 (and 4 once restrict() ran).
 /// One solver's run on one frame in numbers (result.json frames[i].posture_fit and shape_fit;
 /// docs/FIT.md). Fields that a solver does not have stay 0 (or empty).
 struct SolverRun {
@@ -170,6 +169,7 @@ struct SolverRun {
 SolverRun solver_run(const PostureFitResult& r);
 SolverRun solver_run(const ShapeFitResult& r);
 
+/// One frame after steps 1–3 (and 4 once restrict() ran).
 struct FrameFit {
   int index = 0;
   bool ok = false;
@@ -234,6 +234,10 @@ class Fitter {
   /// its scan, `scans[i]` for frames[i]) and returns the shape estimate. InvalidInput if no frame
   /// succeeded.
   ShapeEstimate restrict(std::vector<FrameFit>& frames, const std::vector<Mesh>& scans) const;
+  /// As above with scan_of(i) giving frames[i]'s scan when step 4 needs it (called once per
+  /// fitted frame, from several threads at once).
+  ShapeEstimate restrict(std::vector<FrameFit>& frames,
+                         const std::function<Mesh(size_t)>& scan_of) const;
 
   /// The rig step 4 un-skins posed bodies (template topology) with: fit_subject_rig on the
   /// model's template and joint regressor, or the template itself with `postures` when

@@ -47,6 +47,13 @@ struct ShapeFitOptions {
   /// correspondences change after each step anyway, so longer solves cost time without lowering
   /// the error of T_i to the truth (docs/RESULTS.md, "Design decisions").
   int max_solver_iterations = 20;
+  /// Solve for the rotations (r_j, α_j) as well as the translations t_j (the paper). Off: the
+  /// rotations stay at their start (α_j = 0) and each solve runs over t alone, at less than half
+  /// the cost. A_j v_j = v_j + R t_j moves v_j by |t_j| whatever R, and the smoothness term
+  /// weighs a change of rotation (radians) against one of translation (metres), so the paper's
+  /// rotations barely leave their start: they moved no vertex by more than 25 µm on bodies,
+  /// dressed scans and ellipsoids (docs/DESIGN.md §6, "Solvers"). The `paper` preset turns it on.
+  bool rotations = false;
   /// Data and clothing terms only where the angle between the deformed template's outer vertex
   /// normal and the nearest neighbour's scan normal is at most this (radians; paper: 90°).
   double max_normal_angle = 1.5707963267948966;
@@ -144,6 +151,16 @@ Vertices deformed_vertices(const Vertices& V, const Eigen::VectorXd& x);
 ShapeEnergy shape_energy(const Vertices& V, const ShapeNeighbourhoods& D,
                          const ShapeCorrespondences& c, const ShapeWeights& w,
                          const Eigen::VectorXd& x, Eigen::VectorXd* gradient = nullptr);
+
+/// One ICP step's solve (fixed correspondences c): L-BFGS (the paper's quasi-Newton method) from
+/// x (updated in place to the best point found) over all parameters, or with `rotations` false
+/// over the translations alone (every angle α_j in x must then be 0, where A_j v_j = v_j + t_j;
+/// the rotations stay). At most
+/// `max_iterations`; a solve also ends when an iteration lowers E_shape by less than the
+/// fraction `tolerance`. Returns the iterations run.
+int minimise_shape_energy(const Vertices& V, const ShapeNeighbourhoods& D,
+                          const ShapeCorrespondences& c, const ShapeWeights& w, Eigen::VectorXd& x,
+                          bool rotations, int max_iterations, double tolerance);
 
 /// Fits the posed template (V, F) to the scan: the full schedule of paper §5.3. InvalidInput for
 /// an empty or non-finite template or invalid options.
