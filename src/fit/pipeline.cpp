@@ -131,6 +131,9 @@ SolverRun solver_run(const ShapeFitResult& r) {
 PostureFitOptions FitOptions::lbfgs_posture_options() {
   PostureFitOptions o;
   o.solver = SolverKind::kLbfgs;
+  // E_lnd's rotation prior holds the bones its landmarks leave free at their start; the joint
+  // limits act in E_nn, where the surface lets a limb twist.
+  o.joint_limit_prior = 0;
   return o;
 }
 
@@ -158,6 +161,7 @@ FitOptions FitOptions::paper() {
   o.landmark_posture.rotation_prior = 0;
   o.landmark_posture.hip_bone_prior = 0;
   o.posture.hip_bone_prior = 0;
+  o.posture.joint_limit_prior = 0;
   o.shape.local_neighbourhoods = false;
   o.shape.max_icp_iterations_per_stage = 10;
   o.shape.rotations = true;

@@ -12,6 +12,7 @@
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/skeleton/posture_sampling.h"
 
 namespace bodyshape {
 
@@ -51,6 +52,28 @@ struct PointProblem {
   // A prior Σ_i μ_i (x_i − c_i)² on the parameters (μ = 0: none).
   PostureVector prior_weight = PostureVector::Zero();
   PostureVector prior_centre = PostureVector::Zero();
+  // The joint limits (PostureFitOptions::joint_limit_prior): + μ Σ_b ‖e_b‖², e_b the radians by
+  // which bone b's angles lie outside its anatomical limits (μ = 0: none).
+  double limit_weight = 0;
+  std::array<Eigen::Matrix3d, kNumBones> limit_frames{};
+
+  // The limit term's energy; with g and H, its gradient half (Σ μ J_bᵀ e_b) and Gauss–Newton
+  // matrix (Σ μ J_bᵀ J_b) added.
+  double limit_term(const PostureVector& x, PostureVector* g, Hessian* H) const {
+    if (!(limit_weight > 0)) return 0;
+    const std::array<JointLimit, kNumBones>& limits = fit_joint_limits();
+    double e = 0;
+    for (int b = 1; b < kNumBones; ++b) {
+      const int i = rotation_param_index(b);
+      const LimitExcess ex =
+          limit_excess(limit_frames[static_cast<size_t>(b)], limits[static_cast<size_t>(b)],
+                       x.segment<3>(i), g != nullptr);
+      e += limit_weight * ex.excess.squaredNorm();
+      if (g) g->segment<3>(i) += limit_weight * ex.jacobian.transpose() * ex.excess;
+      if (H) H->block<3, 3>(i, i) += limit_weight * ex.jacobian.transpose() * ex.jacobian;
+    }
+    return e;
+  }
 
   int num_residuals() const { return 3 * static_cast<int>(vertices.size()); }
   Eigen::Index num_points() const { return static_cast<Eigen::Index>(vertices.size()); }
@@ -83,7 +106,8 @@ struct PointProblem {
     }
     double e = 0;
     for (double v : part) e += v;
-    return e + (prior_weight.array() * (x - prior_centre).array().square()).sum();
+    return e + (prior_weight.array() * (x - prior_centre).array().square()).sum() +
+           limit_term(x, nullptr, nullptr);
   }
 
   // The normal equations at x: H = JᵀJ (55 × 55, only if `H`), g = Jᵀr; returns ‖r‖².
@@ -230,7 +254,8 @@ struct PointProblem {
     if (H) *H = H->selfadjointView<Eigen::Lower>();
     g.array() += prior_weight.array() * (x - prior_centre).array();
     if (H) H->diagonal() += prior_weight;
-    return e + (prior_weight.array() * (x - prior_centre).array().square()).sum();
+    return e + (prior_weight.array() * (x - prior_centre).array().square()).sum() +
+           limit_term(x, &g, H);
   }
 };
 
@@ -360,6 +385,19 @@ PostureFitResult solve_from(const PointProblem& problem, const Posture& init,
 
 }  // namespace
 
+const std::array<JointLimit, kNumBones>& fit_joint_limits() {
+  static const std::array<JointLimit, kNumBones> limits = [] {
+    std::array<JointLimit, kNumBones> l = default_joint_limits();
+    for (JointLimit& j : l)
+      for (std::array<double, 2>* r : {&j.flex, &j.twist, &j.abduct}) {
+        (*r)[0] -= kJointLimitMarginDeg;
+        (*r)[1] += kJointLimitMarginDeg;
+      }
+    return l;
+  }();
+  return limits;
+}
+
 std::string PostureFitResult::summary() const {
   std::ostringstream s;
   s << to_string(status) << ", " << iterations << " iterations";
@@ -447,9 +485,19 @@ void add_hip_bone_prior(PointProblem& problem, double sigma, double total_weight
   }
 }
 
+// The joint-limit term (PostureFitOptions::joint_limit_prior): μ = σ² W, so that a radian
+// beyond a limit costs as much as every pair moved by σ.
+void add_joint_limits(PointProblem& problem, double sigma, double total_weight) {
+  if (!(sigma > 0)) return;
+  problem.limit_weight = sigma * sigma * total_weight;
+  problem.limit_frames = joint_frames(problem.t.skeleton);
+}
+
 void check_hip_bone_prior(const PostureFitOptions& options, const char* where) {
   if (!(options.hip_bone_prior >= 0 && options.hip_bone_prior <= 1))
     throw InvalidInput(std::string(where) + ": hip_bone_prior must be in [0, 1] m");
+  if (!(options.joint_limit_prior >= 0 && options.joint_limit_prior <= 1))
+    throw InvalidInput(std::string(where) + ": joint_limit_prior must be in [0, 1] m");
 }
 
 PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const LandmarkPositions& target,
@@ -467,6 +515,7 @@ PostureFitResult fit_posture_to_landmarks(const RiggedTemplate& t, const Landmar
   problem.prior_weight.tail<kNumPostureParams - rotation_param_index(1)>().setConstant(
       options.rotation_prior);
   add_hip_bone_prior(problem, options.hip_bone_prior, static_cast<double>(kNumLandmarks));
+  add_joint_limits(problem, options.joint_limit_prior, static_cast<double>(kNumLandmarks));
   return solve_from(problem, init, options, t0);
 }
 
@@ -536,9 +585,11 @@ PostureFitResult fit_posture_to_scan(const RiggedTemplate& t, const ScanIndex& s
     }
     result.correspondence_seconds += std::chrono::duration<double>(Clock::now() - t_corr).count();
     PointProblem problem{t, verts, targets, weights};
-    add_hip_bone_prior(problem, options.hip_bone_prior,
-                       weights.empty() ? static_cast<double>(verts.size())
-                                       : std::accumulate(weights.begin(), weights.end(), 0.0));
+    const double total_weight = weights.empty()
+                                    ? static_cast<double>(verts.size())
+                                    : std::accumulate(weights.begin(), weights.end(), 0.0);
+    add_hip_bone_prior(problem, options.hip_bone_prior, total_weight);
+    add_joint_limits(problem, options.joint_limit_prior, total_weight);
     if (it == 0) result.initial_energy = energy(problem, x);
     result.mean_distance = mean;
     result.pairs = pairs;

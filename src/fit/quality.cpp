@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "bodyshape/core/error.h"
+#include "bodyshape/fit/posture_fit.h"
 #include "bodyshape/fit/scan_term.h"
 #include "bodyshape/fit/unpose.h"
 #include "bodyshape/measure/measurements.h"
@@ -54,6 +56,11 @@ std::vector<std::string> FitQuality::warnings() const {
   if (landmark_flag)
     w.push_back("the fitted landmarks of frame " + std::to_string(landmark_frame) + " are " +
                 mm(landmark_distance) + " from the given or predicted ones on average");
+  if (limit_flag)
+    w.push_back("the posture of frame " + std::to_string(limit_frame) + " turns the " + limit_bone +
+                " " + std::to_string(static_cast<int>(limit_excess + 0.5)) +
+                "° beyond what a person's joint allows: the limb is likely twisted or folded "
+                "the wrong way");
   for (int f : mirrored_frames)
     w.push_back("the given landmarks of frame " + std::to_string(f) +
                 " look mirrored (left and right swapped): check the landmark file");
@@ -66,7 +73,8 @@ nlohmann::json quality_json(const FitQuality& q, const QualityThresholds& th) {
             {"measurements_disagree", q.spread_flag},
             {"body_outside_scan", q.outside_flag},
             {"landmarks_far", q.landmark_flag},
-            {"landmarks_mirrored", !q.mirrored_frames.empty()}}},
+            {"landmarks_mirrored", !q.mirrored_frames.empty()},
+            {"posture_beyond_limits", q.limit_flag}}},
           {"values",
            {{"measurement_spread", q.measurement_spread},
             {"spread_measurement", q.spread_measurement},
@@ -74,12 +82,16 @@ nlohmann::json quality_json(const FitQuality& q, const QualityThresholds& th) {
             {"outside_frame", q.outside_frame},
             {"landmark_distance", q.landmark_distance},
             {"landmark_frame", q.landmark_frame},
-            {"mirrored_frames", q.mirrored_frames}}},
+            {"mirrored_frames", q.mirrored_frames},
+            {"limit_excess_deg", q.limit_excess},
+            {"limit_frame", q.limit_frame},
+            {"limit_bone", q.limit_bone}}},
           {"thresholds",
            {{"measurement_spread", th.measurement_spread},
             {"outside_distance", th.outside_distance},
             {"outside_share", th.outside_share},
-            {"landmark_distance", th.landmark_distance}}},
+            {"landmark_distance", th.landmark_distance},
+            {"limit_excess_deg", th.limit_excess}}},
           {"warnings", q.warnings()}};
 }
 
@@ -102,6 +114,7 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
   }
   const SubjectRig rig =
       bodies.empty() ? SubjectRig{model.rigged, {}} : fitter.subject_rig(bodies, postures, {});
+  const auto frames = joint_frames(model.rigged.skeleton);
   size_t measured = 0;
   for (const FrameFit& f : run.frames) {
     const ScanIndex scan(scans[static_cast<size_t>(f.index)]);
@@ -114,6 +127,19 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
     if (share > q.outside_share) {
       q.outside_share = share;
       q.outside_frame = f.index;
+    }
+    // The bone farthest beyond the fit's joint limits, in the template's frames.
+    for (int b = 1; b < kNumBones; ++b) {
+      const Eigen::Vector3d e =
+          limit_excess(frames[static_cast<size_t>(b)], fit_joint_limits()[static_cast<size_t>(b)],
+                       f.posture.rotation[static_cast<size_t>(b)], false)
+              .excess;
+      const double deg = e.cwiseAbs().maxCoeff() * 180 / std::numbers::pi;
+      if (deg > q.limit_excess) {
+        q.limit_excess = deg;
+        q.limit_frame = f.index;
+        q.limit_bone = kBoneNames[static_cast<size_t>(b)];
+      }
     }
     const double lm = (f.fitted_landmarks - f.landmarks).rowwise().norm().mean();
     if (lm > q.landmark_distance) {
@@ -142,6 +168,7 @@ FitQuality assess_fit(const Fitter& fitter, const FitRun& run, const std::vector
   q.spread_flag = q.measurement_spread > th.measurement_spread;
   q.outside_flag = q.outside_share > th.outside_share;
   q.landmark_flag = q.landmark_distance > th.landmark_distance;
+  q.limit_flag = q.limit_excess > th.limit_excess;
   return q;
 }
 

@@ -119,6 +119,29 @@ Posture sample_posture(const Skeleton& skeleton, std::mt19937_64& rng,
   return p;
 }
 
+LimitExcess limit_excess(const Eigen::Matrix3d& frame, const JointLimit& limit,
+                         const Eigen::Vector3d& r, bool jacobian) {
+  const std::array<double, 2>* range[3] = {&limit.flex, &limit.twist, &limit.abduct};
+  const auto excess = [&](const Eigen::Vector3d& rv) {
+    const Eigen::Vector3d a = joint_angles(frame, axis_angle_to_matrix(rv));
+    Eigen::Vector3d e;
+    for (int i = 0; i < 3; ++i)
+      e(i) = (std::max(0.0, a(i) - (*range[i])[1]) - std::max(0.0, (*range[i])[0] - a(i))) * kDeg;
+    return e;
+  };
+  LimitExcess out;
+  out.excess = excess(r);
+  if (!jacobian || out.excess.isZero()) return out;
+  constexpr double h = 1e-6;  // radians
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d rp = r, rm = r;
+    rp(k) += h;
+    rm(k) -= h;
+    out.jacobian.col(k) = (excess(rp) - excess(rm)) / (2 * h);
+  }
+  return out;
+}
+
 bool within_limits(const Skeleton& skeleton, const Posture& posture,
                    const std::array<JointLimit, kNumBones>& limits, double tol) {
   const auto F = joint_frames(skeleton);

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <random>
 
 #include "bodyshape/core/error.h"
 #include "bodyshape/mesh/topology.h"
+#include "bodyshape/skeleton/posture_sampling.h"
 #include "fit_fixtures.h"
 
 namespace bodyshape {
@@ -220,6 +222,49 @@ TEST(PostureFit, HipBonePriorKeepsThePelvisFromStandingInForProportions) {
   held_hips.hip_bone_prior = -0.01;
   EXPECT_THROW(fit_posture_to_scan(t, index, Posture{}, held_hips), InvalidInput);
   EXPECT_THROW(fit_posture_to_landmarks(t, lm, Posture{}, held_hips), InvalidInput);
+}
+
+// The joint-limit term: zero within the limits (widened by the fit's margin), so a posture
+// inside them is fitted exactly as without it; beyond them it pulls the bone back, here a knee
+// bent 60° the wrong way past the widened limit.
+TEST(PostureFit, JointLimitsActOnlyBeyondTheLimits) {
+  const RiggedTemplate& t = testing::makehuman_base_template();
+  std::mt19937_64 rng(5);
+  PostureSamplingOptions mild;
+  mild.range_fraction = 0.3;
+  const Posture inside = sample_posture(t.skeleton, rng, mild);
+  ASSERT_TRUE(within_limits(t.skeleton, inside, default_joint_limits()));
+  const auto F = joint_frames(t.skeleton);
+  const auto shin = size_t(bone::kShinL);
+  Posture beyond = inside;
+  const double flex = -kJointLimitMarginDeg - 60;  // knee limits: flexion 0..140
+  beyond.rotation[shin] = matrix_to_axis_angle(joint_rotation(F[shin], {flex, 0, 0}));
+  PostureFitOptions free_limbs, held_limbs;
+  free_limbs.joint_limit_prior = 0;
+  for (int k = 0; k < 2; ++k) {
+    const Posture& truth = k == 0 ? inside : beyond;
+    const Mesh scan = posed_scan(t, truth);
+    const ScanIndex index(scan);
+    Posture start = truth;
+    start.rotation[shin] += Eigen::Vector3d(0.1, 0, 0);
+    const PostureFitResult free = fit_posture_to_scan(t, index, start, free_limbs);
+    const PostureFitResult held = fit_posture_to_scan(t, index, start, held_limbs);
+    const auto flex_of = [&](const Posture& p) {
+      return joint_angles(F[shin], axis_angle_to_matrix(p.rotation[shin]))(0);
+    };
+    const double free_flex = flex_of(free.posture), held_flex = flex_of(held.posture);
+    if (k == 0) {
+      EXPECT_EQ(to_vector(held.posture), to_vector(free.posture)) << held.summary();
+    } else {
+      EXPECT_NEAR(free_flex, flex, 1) << free.summary();
+      EXPECT_GT(held_flex, flex + 10) << held.summary();
+      EXPECT_LT(held_flex, -kJointLimitMarginDeg) << held.summary();
+    }
+  }
+  held_limbs.joint_limit_prior = 2;
+  const Mesh scan = posed_scan(t, inside);
+  const ScanIndex index(scan);
+  EXPECT_THROW(fit_posture_to_scan(t, index, inside, held_limbs), InvalidInput);
 }
 
 TEST(PostureFit, InitialSimilarityIsExactForASimilarityTransform) {

@@ -108,6 +108,24 @@ TEST(Quality, EachFlagIsRaisedByItsConditionOnly) {
   q = assess_fit(fitter, swapped, {scan});
   EXPECT_EQ(q.mirrored_frames, std::vector<int>{0});
   EXPECT_FALSE(q.warnings().empty());
+
+  // A knee bent backwards: 20° is within the fit's widened limits (flexion from −30°), 90° is
+  // 60° beyond them.
+  const auto shin = size_t(bone::kShinL);
+  const Eigen::Matrix3d frame = joint_frames(model.rigged.skeleton)[shin];
+  FitRun bent = run;
+  bent.frames[0].posture.rotation[shin] = matrix_to_axis_angle(joint_rotation(frame, {-20, 0, 0}));
+  q = assess_fit(fitter, bent, {scan});
+  EXPECT_FALSE(q.limit_flag);
+  EXPECT_TRUE(q.warnings().empty());
+  bent.frames[0].posture.rotation[shin] = matrix_to_axis_angle(joint_rotation(frame, {-90, 0, 0}));
+  q = assess_fit(fitter, bent, {scan});
+  EXPECT_TRUE(q.limit_flag);
+  EXPECT_NEAR(q.limit_excess, 60, 1e-6);
+  EXPECT_EQ(q.limit_bone, "shin_l");
+  EXPECT_EQ(q.limit_frame, 0);
+  EXPECT_EQ(q.warnings().size(), 1u);
+  EXPECT_TRUE(quality_json(q)["flags"]["posture_beyond_limits"].get<bool>());
 }
 
 }  // namespace

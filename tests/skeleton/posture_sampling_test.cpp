@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <iostream>
+#include <numbers>
 #include <random>
 
 #include "bodyshape/core/error.h"
@@ -115,6 +116,35 @@ TEST(PostureSampling, RandomPosturesAreWithinLimitsAndDeterministic) {
   bad.rotation[bone::kShinL] =
       matrix_to_axis_angle(joint_rotation(joint_frames(s)[bone::kShinL], {-30, 0, 0}));
   EXPECT_FALSE(within_limits(s, bad, limits));
+}
+
+TEST(PostureSampling, LimitExcessIsTheRadiansBeyondEachRangeWithItsDerivative) {
+  const auto F = joint_frames(makehuman_data().skeleton);
+  const auto limits = default_joint_limits();
+  constexpr double kDeg = std::numbers::pi / 180;
+  // The left forearm: flexion −145..0, twist ±45, abduction ±5 (degrees).
+  const auto b = size_t(bone::kForearmL);
+  const auto rot = [&](double flex, double twist, double abduct) {
+    return matrix_to_axis_angle(joint_rotation(F[b], {flex, twist, abduct}));
+  };
+  EXPECT_TRUE(limit_excess(F[b], limits[b], rot(-90, 20, 3), true).excess.isZero());
+  EXPECT_TRUE(limit_excess(F[b], limits[b], rot(-90, 20, 3), true).jacobian.isZero());
+  // 20° hyperextended, 30° over-pronated, 7° under the abduction range.
+  const LimitExcess e = limit_excess(F[b], limits[b], rot(20, 75, -12), true);
+  EXPECT_NEAR(e.excess(0), 20 * kDeg, 1e-9);
+  EXPECT_NEAR(e.excess(1), 30 * kDeg, 1e-9);
+  EXPECT_NEAR(e.excess(2), -7 * kDeg, 1e-9);
+  // The Jacobian against differences of a wider step.
+  const Eigen::Vector3d r = rot(20, 75, -12);
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d rp = r, rm = r;
+    rp(k) += 1e-4;
+    rm(k) -= 1e-4;
+    const Eigen::Vector3d d = (limit_excess(F[b], limits[b], rp, false).excess -
+                               limit_excess(F[b], limits[b], rm, false).excess) /
+                              2e-4;
+    EXPECT_LT((d - e.jacobian.col(k)).norm(), 1e-5) << "column " << k;
+  }
 }
 
 TEST(PostureSampling, TorsoPenetrationCheck) {

@@ -8,9 +8,20 @@
 #include "bodyshape/core/status.h"
 #include "bodyshape/fit/scan_index.h"
 #include "bodyshape/landmarks/landmarks.h"
+#include "bodyshape/skeleton/posture_sampling.h"
 #include "bodyshape/skeleton/rigged_template.h"
 
 namespace bodyshape {
+
+/// Degrees by which the joint-limit term (PostureFitOptions::joint_limit_prior) widens every
+/// range of default_joint_limits: those are the generator's sampling ranges, narrower than what
+/// people reach (a forearm turns by about ±80°, not ±45°), and the term must not pull a real
+/// posture off its scan.
+inline constexpr double kJointLimitMarginDeg = 30;
+
+/// default_joint_limits() with every range widened by kJointLimitMarginDeg: the limits of the
+/// joint-limit term and of the `posture_beyond_limits` quality flag.
+const std::array<JointLimit, kNumBones>& fit_joint_limits();
 
 struct PostureFitOptions {
   /// E_nn's default: LM on the accumulated normal equations (bench/posture_fit_bench.cpp);
@@ -61,6 +72,13 @@ struct PostureFitOptions {
   /// posture), which skinning turns into a twisted pelvis and the standard-posture body into a
   /// distorted, most often taller one (DESIGN §6). Metres, in [0, 1]; 0 = paper eqs. 1–2.
   double hip_bone_prior = 0.03;
+  /// E_lnd and E_nn: + σ² W Σ_b ‖e_b‖² over the 16 bones, e_b the radians by which bone b's
+  /// flexion, twist and abduction lie outside its anatomical limits (default_joint_limits,
+  /// skeleton/posture_sampling.h, widened by kJointLimitMarginDeg; 0 inside them), σ this and W
+  /// as for hip_bone_prior. Free, E_nn ended in twisted postures (shins twisted by 160° under
+  /// feet twisted back, forearms bent backwards under upper arms turned round) that fit the
+  /// surface about as well (DESIGN §6). Metres, in [0, 1]; 0 = paper eqs. 1–2.
+  double joint_limit_prior = 0.03;
 };
 
 struct PostureFitResult {

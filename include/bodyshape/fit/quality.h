@@ -22,6 +22,9 @@ struct QualityThresholds {
   double outside_share = 0.05;
   /// Mean distance of a frame's fitted landmarks from its given or predicted ones, metres.
   double landmark_distance = 0.03;
+  /// Degrees by which a frame's posture may put a bone's flexion, twist or abduction beyond
+  /// the fit's joint limits (fit_joint_limits: anatomical ranges widened by 30°).
+  double limit_excess = 10;
 };
 
 /// The measured values behind the flags and the flags themselves.
@@ -34,7 +37,10 @@ struct FitQuality {
   double landmark_distance = 0;  ///< largest mean fitted-to-given/predicted landmark distance, m
   int landmark_frame = -1;
   std::vector<int> mirrored_frames;  ///< frames whose given landmarks are left-right mirrored
-  bool spread_flag = false, outside_flag = false, landmark_flag = false;
+  double limit_excess = 0;  ///< largest angle of a frame's bone beyond the fit's limits, degrees
+  int limit_frame = -1;
+  std::string limit_bone;  ///< which bone it is
+  bool spread_flag = false, outside_flag = false, landmark_flag = false, limit_flag = false;
   /// Every raised flag, one sentence each (empty: nothing doubtful found).
   std::vector<std::string> warnings() const;
 };

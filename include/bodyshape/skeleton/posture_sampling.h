@@ -75,6 +75,16 @@ struct PostureSamplingOptions {
 Posture sample_posture(const Skeleton& skeleton, std::mt19937_64& rng,
                        const PostureSamplingOptions& options = {});
 
+/// How far a bone's rotation r (axis-angle relative to its parent, skeleton.h) lies outside
+/// `limit`: per angle (flex, twist, abduct), the radians beyond its range (0 inside), and with
+/// `jacobian` its 3 × 3 derivative with respect to r (central differences).
+struct LimitExcess {
+  Eigen::Vector3d excess = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d jacobian = Eigen::Matrix3d::Zero();
+};
+LimitExcess limit_excess(const Eigen::Matrix3d& frame, const JointLimit& limit,
+                         const Eigen::Vector3d& r, bool jacobian);
+
 /// True if every bone's rotation decomposes into angles within `limits` (± tolerance_deg).
 bool within_limits(const Skeleton& skeleton, const Posture& posture,
                    const std::array<JointLimit, kNumBones>& limits, double tolerance_deg = 1e-6);

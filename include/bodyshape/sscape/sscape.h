@@ -60,10 +60,13 @@ SscapeModel train_sscape(const std::vector<Vertices>& standard_meshes, const Fac
 /// (docs/RESULTS.md, S-SCAPE baseline). The hip bones stay free in both posture stages: the
 /// alternation fits the subject's proportions with the shape, and held near rest they stalled it
 /// (an exaggerated body's coefficients reached 0.5 of its 5 standard deviations;
-/// Sscape.CoefficientsStayWithinTheBound).
+/// Sscape.CoefficientsStayWithinTheBound). The joint limits are off too: the joint shape and
+/// posture steps of the alternation do not know them, and the two pulled against each other
+/// (the same body's coefficients stayed below 0.2 of their 5 standard deviations).
 inline PostureFitOptions default_posture_options() {
   PostureFitOptions o;
   o.hip_bone_prior = 0;
+  o.joint_limit_prior = 0;
   return o;
 }
 inline PostureFitOptions default_landmark_posture_options() {
